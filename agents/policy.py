@@ -6,6 +6,10 @@ algorithm and architecture from the JSON card ``NAME.json``, the observation-nor
 statistics from ``NAME_obs_rms.npz``. The network is built for the algorithm on the card, so
 PPO, SAC and TD3 policies trained by ``hyperloop train`` all load.
 
+A card with a ``residual`` entry (``{"base": name, "scale": s}``) marks a residual policy: its
+actions correct those of the registry controller ``base``
+(:mod:`agents.common.residual`), which :meth:`SB3Policy.from_env` builds for the same env.
+
 ``trust_pickle=True`` (``hyperloop benchmark --trust-pickle``) loads a foreign SB3 zip the
 SB3 way (``ALGO.load``) and its ``NAME_vecnormalize.pkl``; both are pickles, which can run
 arbitrary code: use it only for files you trust.
@@ -20,9 +24,10 @@ from typing import Any
 import numpy as np
 
 from baselines.base import Controller, env_config
-from baselines.registry import register_controller, register_loader
+from baselines.registry import make_controller, register_controller, register_loader
 from hyperloop_env.envs.core import EnvConfig
 
+from .common.residual import ResidualAction
 from .common.safe_load import (
     PolicyFileError,
     build_policy,
@@ -54,6 +59,9 @@ class SB3Policy(Controller):
         files only). ``algo`` then names the SB3 class (default: the card's, else ``"PPO"``).
     algo : str, optional
         Only with ``trust_pickle`` and no card.
+    base : Controller, optional
+        The base controller of a residual policy (required when the card names one;
+        :meth:`from_env` builds it).
 
     Raises
     ------
@@ -62,13 +70,23 @@ class SB3Policy(Controller):
     """
 
     def __init__(self, config: EnvConfig, model_path: str | Path, name: str | None = None,
-                 trust_pickle: bool = False, algo: str | None = None) -> None:
+                 trust_pickle: bool = False, algo: str | None = None,
+                 base: Controller | None = None) -> None:
         super().__init__(config)
         path = Path(model_path)
         self.name = name or path.stem
         self.path = path
         obs_dim = self._obs_dim(config)
         self._obs_rms: tuple[np.ndarray, np.ndarray, float, float] | None = None
+        self._residual: ResidualAction | None = None
+        self._starts: np.ndarray | None = None
+        spec = residual_spec(path)
+        if spec is not None:
+            if base is None:
+                raise PolicyFileError(f"policy card {card_path(path)} names residual base "
+                                      f"{spec['base']!r}: allowed is loading it through "
+                                      "SB3Policy.from_env, which builds the base controller")
+            self._residual = ResidualAction(base, spec["scale"])
         if trust_pickle:
             self._policy = self._load_pickled(path, algo, obs_dim)
         else:
@@ -131,6 +149,11 @@ class SB3Policy(Controller):
 
     @classmethod
     def from_env(cls, env: Any, model_path: str | Path, **kwargs: Any) -> SB3Policy:
+        """The policy for ``env``, with its residual base controller built for ``env`` when
+        the card names one."""
+        spec = residual_spec(Path(model_path))
+        if spec is not None:
+            kwargs.setdefault("base", make_controller(spec["base"], env))
         return cls(env_config(env), model_path, **kwargs)
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
@@ -142,11 +165,32 @@ class SB3Policy(Controller):
         return np.clip(z, -clip, clip).astype(np.float32)
 
     def _reset_rows(self, rows: np.ndarray) -> None:
-        """Feed-forward policies keep no state."""
+        """Feed-forward policies keep no state; a residual policy's base controller restarts
+        these rows at the next step."""
+        self._starts = np.array(rows, dtype=bool)
 
     def _act(self, obs: np.ndarray) -> np.ndarray:
         act, _ = self._policy.predict(self.normalize(obs), deterministic=True)
-        return np.asarray(act, dtype=np.float32).reshape(obs.shape[0], -1)
+        act = np.asarray(act, dtype=np.float32).reshape(obs.shape[0], -1)
+        if self._residual is None:
+            return act
+        starts, self._starts = self._starts, None
+        return self._residual(obs, act, starts)
+
+
+def residual_spec(path: Path) -> dict | None:
+    """The card's ``residual`` entry (``{"base": name, "scale": s}``), or ``None``."""
+    card = card_path(path)
+    if not card.exists():
+        return None
+    spec = read_card(card).get("residual")
+    if spec is None:
+        return None
+    if not (isinstance(spec, dict) and isinstance(spec.get("base"), str)
+            and isinstance(spec.get("scale"), (int, float))):
+        raise PolicyFileError(f"policy card {card}: residual={spec!r} is invalid: allowed is "
+                              '{"base": controller name, "scale": number}')
+    return spec
 
 
 def card_env_kwargs(path: str | Path) -> dict:

@@ -46,6 +46,7 @@ class Controller(ABC):
         self.f_static = config.static_forces
         self.df = config.action_scale * self.f_static
         self.dt = config.dt * config.frame_skip
+        self.fmax = float(config.magnet.force_max)
         self._batch = 0
 
     @classmethod
@@ -62,6 +63,22 @@ class Controller(ABC):
     def action_from_force(self, force: np.ndarray) -> np.ndarray:
         """Action in [-1, 1] (float32) that commands ``force`` [N] in direct mode."""
         return np.clip((force - self.f_static) / self.df, -1.0, 1.0).astype(np.float32)
+
+    def applied_force(self, action: np.ndarray) -> np.ndarray:
+        """Force deviation from static [N] (B, n) that the env applies for ``action`` in
+        direct mode: the action clipped to [-1, 1], the force to ``[0, force_max]``."""
+        act = np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0).astype(float)
+        return np.clip(self.f_static + act * self.df, 0.0, self.fmax) - self.f_static
+
+    def applied(self, action: np.ndarray) -> None:
+        """Tell the controller that the env received ``action`` (B, n) in place of the one it
+        returned last, e.g. with a learned residual added on top.
+
+        Controllers that model their own past forces (``lqr``, ``lqr-preview``) correct their
+        state prediction; the default, for controllers whose state does not depend on their
+        own actions (the PIDs), does nothing.
+        """
+        return None
 
     # -- SB3-style API -------------------------------------------------------------------
     def reset(self, n_envs: int = 1) -> None:

@@ -770,7 +770,6 @@ class NonCausalReplay(Controller):
         self.name = name
         self._fixed = None if laws is None else list(laws)
         self._core = None if env is None else getattr(env, "unwrapped", env).core
-        self.fmax = float(config.magnet.force_max)
         self.reset(1)
 
     @classmethod
@@ -819,9 +818,7 @@ class NonCausalReplay(Controller):
             else:
                 u = law.force_deviation(k, self._x[b])
             a = self.action_from_force(self.f_static + u)
-            applied = (np.clip(self.f_static + a.astype(float) * self.df, 0.0, self.fmax)
-                       - self.f_static)
-            self._x[b] = law.model.step(self._x[b], applied)
+            self._x[b] = law.model.step(self._x[b], self.applied_force(a))
             self._k[b] = k + 1
             act[b] = a
         return act

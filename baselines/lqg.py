@@ -513,7 +513,6 @@ class LQGController(Controller):
         self.design = design_lqg(config, **design_options)
         d = self.design
         self.int_limit = float(int_limit)
-        self.fmax = float(config.magnet.force_max)
         n = self.n
         ne = d.n_est
         self._Kx = np.ascontiguousarray(d.K[:, :ne].T)
@@ -546,13 +545,17 @@ class LQGController(Controller):
         xpost = self._xp + innov @ self._MfT
         u = -(xpost @ self._Kx + self._fprev @ self._Kf + self._integ @ self._Ki)
         act = self.action_from_force(self.f_static + u)
-        # the force the env will apply: action clipped to [-1, 1], force to [0, force_max]
-        applied = (np.clip(self.f_static + act.astype(float) * self.df, 0.0, self.fmax)
-                   - self.f_static)
         self._integ = np.clip(self._integ + self.dt * e, -self.int_limit, self.int_limit)
-        self._xp = xpost @ self._AeT + self._fprev @ self._Be0T + applied @ self._Be1T
-        self._fprev = applied
+        self._last = (xpost, self._fprev)
+        self.applied(act)
         return act
+
+    def applied(self, action: np.ndarray) -> None:
+        """Predict the next state with the force the env applies for ``action``."""
+        xpost, fprev = self._last
+        applied = self.applied_force(action)
+        self._xp = xpost @ self._AeT + fprev @ self._Be0T + applied @ self._Be1T
+        self._fprev = applied
 
 
 def lqg(env: gym.Env | VectorEnv) -> LQGController:

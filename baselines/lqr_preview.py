@@ -284,7 +284,6 @@ class PreviewController(Controller):
         d = design_preview(config, **design_options)
         self.design = d
         n, nxi = self.n, d.n_xi
-        self.fmax = float(config.magnet.force_max)
         self.int_limit = float(int_limit)
         self.P = int(config.preview_steps)
         off = np.asarray(config.pod.offsets, dtype=float)
@@ -353,13 +352,18 @@ class PreviewController(Controller):
         u = -(xpost @ self._Kx + self._fprev @ self._Kf + self._integ @ self._Ki
               + delta.reshape(Bn, -1) @ self._Wd + delta_past @ self._Wpast)
         act = self.action_from_force(self.f_static + u)
-        applied = (np.clip(self.f_static + act.astype(float) * self.df, 0.0, self.fmax)
-                   - self.f_static)
         self._integ = np.clip(self._integ + self.dt * y[:, :n], -self.int_limit,
                               self.int_limit)
-        self._xp = xpost @ self._PhiT + (self._fprev + applied) @ self._GT
-        self._fprev = applied
+        self._last = (xpost, self._fprev)
+        self.applied(act)
         return act
+
+    def applied(self, action: np.ndarray) -> None:
+        """Predict the next state with the force the env applies for ``action``."""
+        xpost, fprev = self._last
+        applied = self.applied_force(action)
+        self._xp = xpost @ self._PhiT + (fprev + applied) @ self._GT
+        self._fprev = applied
 
 
 def preview_env_kwargs(lookahead: float = NOSE_LOOKAHEAD) -> dict:

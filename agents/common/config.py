@@ -26,6 +26,7 @@ TOP_KEYS = {
     "checkpoint_freq",
     "train_seed_offset",
     "env_id",
+    "residual",
 }
 #: SB3 algorithms ``hyperloop train`` runs (continuous actions).
 ALGOS = ("PPO", "A2C", "SAC", "TD3", "DDPG")
@@ -123,6 +124,16 @@ def load_config(path: str | Path, overrides: dict[str, Any] | None = None) -> di
             raise _type_error(src, key, cfg[key], "a mapping (key: value lines indented under "
                               f"{key}:)")
     _check_env(src, cfg["env"], cfg["env_id"])
+    if "residual" in cfg:
+        from .residual import check_residual
+
+        if cfg["env_id"] != "Hyperloop-v0":
+            raise _type_error(src, "residual", cfg["residual"], "absent for "
+                              f"{cfg['env_id']} (its residual mode is env.action_mode: residual)")
+        try:
+            cfg["residual"] = check_residual(cfg["residual"], cfg["env"])
+        except ValueError as exc:
+            raise ValueError(f"{src}: {exc}") from None
     bad = sorted(set(cfg["vecnormalize"]) - VECNORMALIZE_KEYS)
     if bad:
         raise _type_error(src, "vecnormalize", bad, f"keys among {sorted(VECNORMALIZE_KEYS)}")

@@ -146,7 +146,7 @@ def policy_class_and_kwargs(algo: str, policy: str, policy_kwargs: dict[str, Any
                             env_config) -> tuple[type, dict[str, Any]]:
     """The torch policy class for ``algo``/``policy`` and its full keyword arguments.
 
-    ``BogieSharedPolicy`` gets the bogie count, preview flag and bogie offsets from the env
+    ``BogieSharedPolicy`` gets the bogie count, preview channels and bogie offsets from the env
     configuration (so training and loading build the same network).
     """
     import stable_baselines3 as sb3
@@ -154,9 +154,14 @@ def policy_class_and_kwargs(algo: str, policy: str, policy_kwargs: dict[str, Any
     algo_cls = getattr(sb3, algo)
     kwargs = dict(policy_kwargs)
     if policy == "BogieSharedPolicy":
-        from .bogie_policy import BogieSharedPolicy
+        from .bogie_policy import BogieSharedPolicy, preview_channels_of
 
-        kwargs.update(n_bogies=env_config.pod.n_bogies, preview=env_config.preview,
+        if env_config.actuator_obs_channels:
+            raise ValueError(f"policy={policy!r} is invalid for an env with actuator channels: "
+                             "allowed is MlpPolicy")
+        kwargs.update(n_bogies=env_config.pod.n_bogies,
+                      preview_channels=preview_channels_of(env_config.preview,
+                                                        env_config.preview_steps),
                       offsets=[float(x) for x in env_config.pod.offsets])
         return BogieSharedPolicy, kwargs
     return algo_cls.policy_aliases[policy], kwargs

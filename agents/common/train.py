@@ -215,6 +215,16 @@ def make_progress_callback(total: int, enabled: bool):
     return _Progress()
 
 
+def residual_env(cfg: dict[str, Any], venv: Any) -> Any:
+    """``venv`` behind a :class:`~.residual.ResidualVecEnv` when the config has a
+    ``residual:`` base controller, else ``venv`` itself."""
+    if "residual" not in cfg:
+        return venv
+    from .residual import ResidualVecEnv
+
+    return ResidualVecEnv(venv, cfg["residual"]["base"], cfg["residual"]["scale"])
+
+
 def make_envs(cfg: dict[str, Any]) -> tuple[Any, Any]:
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
@@ -222,12 +232,13 @@ def make_envs(cfg: dict[str, Any]) -> tuple[Any, Any]:
 
     vn_kwargs = dict(cfg["vecnormalize"])
     env_id = cfg.get("env_id", "Hyperloop-v0")
-    train = HyperloopSB3VecEnv(int(cfg["n_envs"]), cfg["env"],
-                               seed=int(cfg["seed"]) + int(cfg["train_seed_offset"]),
-                               env_id=env_id)
+    train = residual_env(cfg, HyperloopSB3VecEnv(
+        int(cfg["n_envs"]), cfg["env"], seed=int(cfg["seed"]) + int(cfg["train_seed_offset"]),
+        env_id=env_id))
     train = VecNormalize(VecMonitor(train), **vn_kwargs)
     seeds = list(cfg["eval"]["seeds"])
-    ev = HyperloopSB3VecEnv(len(seeds), cfg["env"], fixed_seeds=seeds, env_id=env_id)
+    ev = residual_env(cfg, HyperloopSB3VecEnv(len(seeds), cfg["env"], fixed_seeds=seeds,
+                                              env_id=env_id))
     ev = VecNormalize(VecMonitor(ev), training=False, norm_obs=vn_kwargs.get("norm_obs", True),
                       norm_reward=False, clip_obs=vn_kwargs.get("clip_obs", 10.0))
     return train, ev
@@ -375,7 +386,7 @@ def ship(run_dir: str | Path, dest_zip: str | Path, command: str,
     card = {"algo": cfg["algo"], "policy": cfg.get("policy", "MlpPolicy"),
             "policy_kwargs": dict(cfg["algo_kwargs"].get("policy_kwargs", {})),
             "obs_normalized": bool(cfg["vecnormalize"].get("norm_obs", True)),
-            "env_kwargs": cfg["env"], "command": command,
+            "env_kwargs": cfg["env"], "residual": cfg.get("residual"), "command": command,
             "total_timesteps": cfg["total_timesteps"], "seed": cfg["seed"],
             "shipped_checkpoint": checkpoint, "shipped_steps": steps,
             "shipped_eval_cost": ev_cost, "eval_seeds": cfg["eval"]["seeds"],
