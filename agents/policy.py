@@ -6,9 +6,10 @@ algorithm and architecture from the JSON card ``NAME.json``, the observation-nor
 statistics from ``NAME_obs_rms.npz``. The network is built for the algorithm on the card, so
 PPO, SAC and TD3 policies trained by ``hyperloop train`` all load.
 
-A card with a ``residual`` entry (``{"base": name, "scale": s}``) marks a residual policy: its
-actions correct those of the registry controller ``base``
-(:mod:`agents.common.residual`), which :meth:`SB3Policy.from_env` builds for the same env.
+A card with a ``residual`` entry (``{"base": name, "scale": s, "hold": k}``) marks a residual
+policy: its actions correct those of the registry controller ``base``
+(:mod:`agents.common.residual`), which :meth:`SB3Policy.from_env` builds for the same env; the
+policy decides every ``k`` env steps of an episode and its residual is held in between.
 
 ``trust_pickle=True`` (``hyperloop benchmark --trust-pickle``) loads a foreign SB3 zip the
 SB3 way (``ALGO.load``) and its ``NAME_vecnormalize.pkl``; both are pickles, which can run
@@ -42,6 +43,14 @@ from .common.safe_load import (
 #: data of ``agents`` (declared in pyproject.toml), found through importlib.resources, so it
 #: is the same file in a checkout and in an installed wheel, whatever the working directory.
 SHIPPED_POLICY = Path(str(files("agents").joinpath("policies", "ppo_hyperloop.zip")))
+
+#: Shipped policies by registry name: ``ppo`` (issue 9: a residual on ``lqr-preview`` with
+#: the measured preview) and, for one release beside it, ``ppo-v0`` (issue 4: a residual on
+#: the retuned PID with the v0 preview, the lead bogie's record handed to the trailing ones).
+SHIPPED_POLICIES = {
+    "ppo": SHIPPED_POLICY,
+    "ppo-v0": SHIPPED_POLICY.with_name("ppo_hyperloop_v0.zip"),
+}
 
 
 class SB3Policy(Controller):
@@ -80,13 +89,15 @@ class SB3Policy(Controller):
         self._obs_rms: tuple[np.ndarray, np.ndarray, float, float] | None = None
         self._residual: ResidualAction | None = None
         self._starts: np.ndarray | None = None
+        self._held: np.ndarray | None = None  # (B, n) residual held between decisions
+        self._clock = np.zeros(0, dtype=np.int64)  # (B,) env steps since each episode start
         spec = residual_spec(path)
         if spec is not None:
             if base is None:
                 raise PolicyFileError(f"policy card {card_path(path)} names residual base "
                                       f"{spec['base']!r}: allowed is loading it through "
                                       "SB3Policy.from_env, which builds the base controller")
-            self._residual = ResidualAction(base, spec["scale"])
+            self._residual = ResidualAction(base, spec["scale"], int(spec.get("hold", 1)))
         if trust_pickle:
             self._policy = self._load_pickled(path, algo, obs_dim)
         else:
@@ -165,21 +176,33 @@ class SB3Policy(Controller):
         return np.clip(z, -clip, clip).astype(np.float32)
 
     def _reset_rows(self, rows: np.ndarray) -> None:
-        """Feed-forward policies keep no state; a residual policy's base controller restarts
-        these rows at the next step."""
+        """Feed-forward policies keep no state; a residual policy's base controller and
+        decision clock restart these rows at the next step."""
         self._starts = np.array(rows, dtype=bool)
 
-    def _act(self, obs: np.ndarray) -> np.ndarray:
+    def _policy_action(self, obs: np.ndarray) -> np.ndarray:
         act, _ = self._policy.predict(self.normalize(obs), deterministic=True)
-        act = np.asarray(act, dtype=np.float32).reshape(obs.shape[0], -1)
+        return np.asarray(act, dtype=np.float32).reshape(obs.shape[0], -1)
+
+    def _act(self, obs: np.ndarray) -> np.ndarray:
         if self._residual is None:
-            return act
+            return self._policy_action(obs)
+        B = obs.shape[0]
         starts, self._starts = self._starts, None
-        return self._residual(obs, act, starts)
+        if self._held is None or self._held.shape[0] != B:
+            self._held = np.zeros((B, self.n), dtype=np.float32)
+            self._clock = np.zeros(B, dtype=np.int64)
+        if starts is not None:
+            self._clock[starts] = 0
+        decide = self._clock % self._residual.hold == 0  # a new residual every hold steps
+        if decide.any():
+            self._held[decide] = self._policy_action(obs)[decide]
+        self._clock += 1
+        return self._residual(obs, self._held, starts)
 
 
 def residual_spec(path: Path) -> dict | None:
-    """The card's ``residual`` entry (``{"base": name, "scale": s}``), or ``None``."""
+    """The card's ``residual`` entry (``{"base": name, "scale": s, "hold": k}``), or ``None``."""
     card = card_path(path)
     if not card.exists():
         return None
@@ -205,17 +228,23 @@ def _load_zip(env: Any, path: Path, name: str, trust_pickle: bool = False) -> SB
     return SB3Policy.from_env(env, path, name=name, trust_pickle=trust_pickle)
 
 
-def _shipped(env: Any) -> SB3Policy:
-    if not SHIPPED_POLICY.exists():
-        raise ValueError(f"controller='ppo' is invalid: policy file {SHIPPED_POLICY} not found")
-    return SB3Policy.from_env(env, SHIPPED_POLICY, name="ppo")
+def _shipped(name: str, path: Path):
+    """Registry factory of the shipped policy ``name`` at ``path``."""
+    def factory(env: Any) -> SB3Policy:
+        if not path.exists():
+            raise ValueError(f"controller={name!r} is invalid: policy file {path} not found")
+        return SB3Policy.from_env(env, path, name=name)
+
+    return factory
 
 
 def register() -> None:
-    """Plug the SB3 policies into :mod:`baselines.registry`: ``ppo`` and ``*.zip`` paths.
+    """Plug the SB3 policies into :mod:`baselines.registry`: the shipped policies
+    (:data:`SHIPPED_POLICIES`) and ``*.zip`` paths.
 
     Called on import of :mod:`agents` and by the ``hyperloop_dynamics.controllers`` entry point.
     """
-    register_controller("ppo", _shipped, env_kwargs=lambda: card_env_kwargs(SHIPPED_POLICY),
-                        available=SHIPPED_POLICY.exists)
+    for name, path in SHIPPED_POLICIES.items():
+        register_controller(name, _shipped(name, path),
+                            env_kwargs=lambda p=path: card_env_kwargs(p), available=path.exists)
     register_loader(".zip", _load_zip, env_kwargs=card_env_kwargs)

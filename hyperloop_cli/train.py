@@ -36,10 +36,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """The ``train`` subcommand and its options."""
     t = sub.add_parser("train", help="train an SB3 agent (PPO, SAC, TD3, ...) on Hyperloop-v0 or "
                        "HyperloopEMS-v0 (the config's env_id)")
-    t.add_argument("--config", default="residual",
-                   help="YAML config: a file, or the name of a shipped one (residual, "
-                        "residual_shared, residual_shared_preview; default residual)")
-    t.add_argument("--run-dir", default="runs/ppo_residual", help="run folder (checkpoints, logs)")
+    t.add_argument("--config", default="residual_preview",
+                   help="YAML config: a file, or the name of a shipped one (residual_preview: "
+                        "the shipped ppo, a residual on lqr-preview; residual, residual_shared, "
+                        "residual_shared_preview, residual_randomized: residuals on the "
+                        "retuned PID; ems_residual; default residual_preview)")
+    t.add_argument("--run-dir", default="runs/ppo_preview", help="run folder (checkpoints, logs)")
     t.add_argument("--resume", action="store_true",
                    help="continue from the newest complete checkpoint (an incomplete newer "
                         "one, from a kill during a save, is skipped and reported)")

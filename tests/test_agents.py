@@ -131,6 +131,10 @@ def test_curve_command_regenerates_the_training_curve_from_the_card(tmp_path):
     data = json.loads(out.with_suffix(".json").read_text())
     card = json.loads(SHIPPED_POLICY.with_suffix(".json").read_text())
     assert data["curves"]["main"] == card["eval_curve"]
-    # the retuned PID beats the thesis PID on the evaluation seeds (README scorecard)
-    assert data["pid_levels"]["pid-retuned"] < data["pid_levels"]["pid"]
+    # on the evaluation seeds: the retuned PID beats the thesis PID, the LQR beats both
+    # (README scorecard), and the residual's base is the card's
+    lv = data["levels"]
+    assert lv["lqr"] < lv["pid-retuned"] < lv["pid"]
+    base = (card.get("residual") or {}).get("base")
+    assert data["residual_base"] == base and (base is None or lv[base] < lv["lqr"])
     assert out.stat().st_size > 10_000

@@ -23,7 +23,7 @@ import yaml
 
 import agents  # noqa: F401  (registers the policy loader)
 from agents.common.safe_load import PolicyFileError
-from agents.policy import SHIPPED_POLICY, SB3Policy
+from agents.policy import SHIPPED_POLICIES, SB3Policy
 from baselines.registry import make_controller
 from baselines.scorecard import run_scorecard
 from hyperloop_cli import main
@@ -98,24 +98,33 @@ def test_malicious_zip_and_pkl_run_no_code(tmp_path):
     assert m_data.exists()
 
 
-def test_shipped_policy_acts_as_the_pickled_original():
+@pytest.mark.parametrize("name", sorted(SHIPPED_POLICIES))
+def test_shipped_policy_acts_as_the_pickled_original(name):
     """Same actions, bit for bit, as SB3's PPO.load with the original pickled statistics
-    (those are reconstructed from the .npz here: mean, var, clip, epsilon are all it held)."""
+    (those are reconstructed from the .npz here: mean, var, clip, epsilon are all it held);
+    a residual policy's on top of its base controller, composed here by hand."""
     from stable_baselines3 import PPO
 
     from hyperloop_env.envs import HyperloopVectorEnv
 
-    card = json.loads(SHIPPED_POLICY.with_suffix(".json").read_text())
+    path = SHIPPED_POLICIES[name]
+    card = json.loads(path.with_suffix(".json").read_text())
     env = HyperloopVectorEnv(num_envs=2, **(card["env_kwargs"] | {"n_spans": 3}))
-    safe = make_controller("ppo", env)
-    model = PPO.load(SHIPPED_POLICY, device="cpu")  # trusted: our own file
-    with np.load(SHIPPED_POLICY.with_name("ppo_hyperloop_obs_rms.npz")) as z:
+    safe = make_controller(name, env)
+    model = PPO.load(path, device="cpu")  # trusted: our own file
+    with np.load(path.with_name(f"{path.stem}_obs_rms.npz")) as z:
         mean, var, clip, eps = z["mean"], z["var"], float(z["clip_obs"]), float(z["epsilon"])
+    residual = card.get("residual")
+    base = None if residual is None else make_controller(residual["base"], env)
     obs, _ = env.reset(seed=[7, 8])
     for _ in range(40):
         a_safe, _ = safe.predict(obs)
         z = np.clip((obs - mean) / np.sqrt(var + eps), -clip, clip).astype(np.float32)
         a_ref, _ = model.predict(z, deterministic=True)
+        if base is not None:
+            a_base, _ = base.predict(obs)
+            a_ref = np.clip(a_base + np.float32(residual["scale"]) * a_ref, -1, 1)
+            base.applied(a_ref)
         np.testing.assert_array_equal(a_safe, a_ref)
         obs, *_ = env.step(a_safe)
 

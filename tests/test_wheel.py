@@ -41,7 +41,9 @@ def installed(tmp_path_factory) -> Path:
     names = set(zipfile.ZipFile(whl).namelist())
     for need in ("agents/policies/ppo_hyperloop.zip", "agents/policies/ppo_hyperloop.json",
                  "agents/policies/ppo_hyperloop_obs_rms.npz",
-                 "agents/ppo/configs/residual.yaml"):
+                 "agents/policies/ppo_hyperloop_v0.zip", "agents/policies/ppo_hyperloop_v0.json",
+                 "agents/policies/ppo_hyperloop_v0_obs_rms.npz",
+                 "agents/ppo/configs/residual_preview.yaml"):
         assert need in names, f"{need} missing from the wheel"
     assert not any(n.endswith(".pkl") for n in names)  # nothing to unpickle is shipped
     assert any(n.endswith("licenses/LICENSE") for n in names)
@@ -84,7 +86,7 @@ def test_installed_wheel_benchmarks_and_trains_from_another_folder(installed, tm
     assert res.returncode == 0, res.stderr[-2000:]
     summary = json.loads(res.stdout)["controllers"]
     assert set(summary) == {"pid", "pid-retuned", "lqr", "lqr-preview", "lqr-preview-own",
-                            "ppo", "bound", "bound-replay"}
+                            "ppo", "ppo-v0", "bound", "bound-replay"}
     assert summary["ppo"]["n_seeds"] == 1 and summary["ppo"]["cost"] > 0
     assert (elsewhere / "out" / "benchmark" / "scorecard.json").exists()
     # train finds its default configuration inside the install (here: a one-rollout run)
@@ -92,7 +94,7 @@ def test_installed_wheel_benchmarks_and_trains_from_another_folder(installed, tm
                "run", "--no-progress")
     assert res.returncode == 0, res.stderr[-2000:]
     cfg = (elsewhere / "run" / "config.yaml").read_text()
-    assert "action_mode: residual" in cfg and (elsewhere / "run" / "final_model.zip").exists()
+    assert "base: lqr-preview" in cfg and (elsewhere / "run" / "final_model.zip").exists()
 
     # without the shipped policy a plain benchmark says so; asking for ppo is an error
     for p in (installed / "agents" / "policies").glob("ppo_hyperloop*"):

@@ -1,4 +1,10 @@
-"""Training-curve figure: evaluation cost against steps, with the PID levels drawn on it."""
+"""Training-curve figure: evaluation cost against steps, with reference controllers' levels.
+
+The levels are the classical controllers' mean costs on the run's own evaluation guideways:
+the two thesis PIDs and the LQR and, for a residual policy, its base controller, which the
+policy starts from (a zero residual is the base controller exactly); a second panel then
+shows the cost relative to that base, where the learning happens.
+"""
 
 from __future__ import annotations
 
@@ -8,14 +14,16 @@ from pathlib import Path
 import numpy as np
 
 
-def pid_levels(env_kwargs: dict, seeds: list[int]) -> dict[str, float]:
-    """Mean episode cost of the two thesis PIDs on the evaluation guideways of a run."""
+def reference_levels(env_kwargs: dict, seeds: list[int],
+                     names: tuple[str, ...] = ("pid", "pid-retuned", "lqr")) -> dict[str, float]:
+    """Mean episode cost of controllers ``names`` (each with the sensors it needs) on the
+    evaluation guideways of a run: its tube, speed and guideway, seeds ``seeds``."""
     from baselines.registry import CONTROLLER_ENV_KEYS
     from baselines.scorecard import run_controller
 
     kw = {k: v for k, v in env_kwargs.items() if k not in CONTROLLER_ENV_KEYS}
     out = {}
-    for name in ("pid", "pid-retuned"):
+    for name in names:
         eps = run_controller(name, kw, kw.get("guideway", "german-low"), seeds, progress=False)
         out[name] = float(np.mean([e.values["cost"] for e in eps]))
     return out
@@ -65,8 +73,7 @@ def plot_training_curve(run_dir: str | Path, out_png: str | Path | None = None,
     steps, cost = eval_history(run)
     extra = {label: eval_history(other) for label, other in (others or {}).items()}
     out = Path(out_png) if out_png else run / "training_curve.png"
-    return _draw(cfg["algo"], cfg.get("policy", "MlpPolicy"), cfg["env"],
-                 list(cfg["eval"]["seeds"]), (steps, cost), extra, mark_steps, out)
+    return _draw(cfg, list(cfg["eval"]["seeds"]), (steps, cost), extra, mark_steps, out)
 
 
 def plot_card_curve(card_path: str | Path, out_png: str | Path) -> Path:
@@ -78,49 +85,65 @@ def plot_card_curve(card_path: str | Path, out_png: str | Path) -> Path:
     """
     card = json.loads(Path(card_path).read_text())
     curve = card["eval_curve"]
-    return _draw(card["algo"], card.get("policy", "MlpPolicy"), card["env_kwargs"],
+    return _draw({"algo": card["algo"], "policy": card.get("policy", "MlpPolicy"),
+                  "env": card["env_kwargs"], "residual": card.get("residual")},
                  list(card["eval_seeds"]),
                  (np.asarray(curve["timesteps"]), np.asarray(curve["mean_cost"])), {},
                  card.get("shipped_steps") if card.get("shipped_checkpoint") == "best" else None,
                  Path(out_png))
 
 
-def _draw(algo: str, policy: str, env: dict, seeds: list[int],
-          main: tuple[np.ndarray, np.ndarray], others: dict[str, tuple[np.ndarray, np.ndarray]],
-          mark_steps: int | None, out: Path) -> Path:
+def _draw(run: dict, seeds: list[int], main: tuple[np.ndarray, np.ndarray],
+          others: dict[str, tuple[np.ndarray, np.ndarray]], mark_steps: int | None,
+          out: Path) -> Path:
+    """The figure and its JSON; ``run`` holds ``algo``, ``policy``, ``env`` and ``residual``
+    (``None`` or ``{"base": name, "scale": s}``) of the run or card."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    levels = pid_levels(env, seeds)
+    env, residual = run["env"], run.get("residual")
+    base = residual["base"] if residual else None
+    levels = reference_levels(env, seeds, ("pid", "pid-retuned", "lqr")
+                              + ((base,) if base and base not in ("pid", "pid-retuned", "lqr")
+                                 else ()))
     steps, cost = main
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, axes = plt.subplots(1, 2 if base else 1, figsize=(12 if base else 7, 4), squeeze=False)
+    ax = axes[0, 0]
+    what = f" on {base}" if base else (" + preview" if env.get("preview") else "")
     ax.plot(steps, cost, "o-", ms=3,
-            label=f"{algo} {policy}{' + preview' if env.get('preview') else ''} "
+            label=f"{run['algo']} {run.get('policy', 'MlpPolicy')}{what} "
                   f"(mean of {len(seeds)} eval seeds)")
     curves = {"main": {"timesteps": np.asarray(steps).tolist(),
                        "mean_cost": np.asarray(cost).tolist()}}
     for label, (os_, oc) in others.items():
         ax.plot(os_, oc, "-", lw=1, label=label)
         curves[label] = {"timesteps": os_.tolist(), "mean_cost": oc.tolist()}
-    for (name, lvl), ls in zip(levels.items(), ("--", ":"), strict=True):
-        ax.axhline(lvl, color="k", ls=ls, label=f"{name} ({lvl:.0f})")
+    for (name, lvl), ls in zip(levels.items(), ("--", ":", "-.", (0, (5, 1))), strict=False):
+        ax.axhline(lvl, color="k", ls=ls, lw=0.8, label=f"{name} ({lvl:.0f})")
     if mark_steps is not None:
-        ax.axvline(mark_steps, color="tab:red", lw=0.8, ls="--",
-                   label=f"shipped checkpoint ({mark_steps / 1e6:.1f} M steps)")
-    ax.axhline(0.8 * levels["pid-retuned"], color="tab:green", ls="-.", lw=0.8,
-               label="goal: 20 % below pid-retuned")
+        for a in axes[0]:
+            a.axvline(mark_steps, color="tab:red", lw=0.8, ls="--",
+                      label=f"shipped checkpoint ({mark_steps / 1e6:.1f} M steps)")
     ax.set_xlabel("training steps")
     ax.set_ylabel("episode cost (sum of -reward)")
     ax.set_title(f"Evaluation cost during training (evaluation seeds {seeds[0]}-{seeds[-1]}, "
                  f"{env.get('n_spans', 45)} spans)", fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    if base:
+        rel = 100.0 * (np.asarray(cost) / levels[base] - 1.0)
+        axes[0, 1].plot(steps, rel, "o-", ms=3, color="tab:blue")
+        axes[0, 1].axhline(0.0, color="k", lw=0.8, label=f"{base} (zero residual)")
+        axes[0, 1].set_xlabel("training steps")
+        axes[0, 1].set_ylabel(f"cost relative to {base} [%]")
+        axes[0, 1].set_title("The residual's gain over its base controller", fontsize=10)
+    for a in axes[0]:
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)
     plt.close(fig)
-    (out.with_suffix(".json")).write_text(json.dumps({"curves": curves, "pid_levels": levels},
-                                                     indent=2))
+    (out.with_suffix(".json")).write_text(json.dumps(
+        {"curves": curves, "levels": levels, "residual_base": base}, indent=2))
     return out

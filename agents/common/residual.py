@@ -15,6 +15,18 @@ estimator inside it (the Kalman filters of ``lqr`` and ``lqr-preview``) predicts
 force that was applied, not with the one it proposed. A zero residual reproduces the base
 controller exactly.
 
+**Decision interval.** The base controller acts every env step (1 ms); the policy decides a
+new residual every ``hold`` env steps of an episode, counted from its first step, and the
+residual is held in between (``residual.hold`` of a training config, default 1). A residual
+changes the cost mostly through its low-frequency content (the pod filters a 1 kHz white
+residual almost entirely: on the evaluation guideways, exploration noise of 0.14 in ``r``
+moved the episode cost by under 0.01 %), so deciding at 100 Hz (``hold=10``) loses little
+authority and gives the policy-gradient estimate ten times fewer, more consequential
+decisions per episode. In training, :class:`ResidualVecEnv` makes one SB3 step of ``hold``
+env steps: its reward is the sum over them, and a row whose episode ends inside it reports
+the end there (its ``terminal_observation`` from that env step) and runs its next episode on
+the base controller alone (zero residual) up to the next decision.
+
 The same :class:`ResidualAction` serves training (:class:`ResidualVecEnv`, between the
 native vector env and SB3's monitor/normalisation wrappers) and evaluation
 (:class:`agents.policy.SB3Policy` of a policy whose card names a ``residual`` base), so the
@@ -31,9 +43,12 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvWrapper
 
 from baselines.base import Controller
 
+#: Longest decision interval [env steps] (100 ms at the 1 ms step: well below an episode).
+MAX_HOLD = 100
+
 
 def check_residual(spec: Any, env_kwargs: dict[str, Any], where: str = "residual") -> dict:
-    """Validate a ``residual:`` specification ``{base: name, scale: s}`` against the env
+    """Validate a ``residual:`` specification ``{base: name, scale: s, hold: k}`` against the env
     keywords it will run with; returns it normalised (``base`` str, ``scale`` float).
 
     Raises
@@ -45,9 +60,10 @@ def check_residual(spec: Any, env_kwargs: dict[str, Any], where: str = "residual
     """
     from baselines import registry
 
-    if not isinstance(spec, dict) or set(spec) - {"base", "scale"} or "base" not in spec:
+    if not isinstance(spec, dict) or set(spec) - {"base", "scale", "hold"} or "base" not in spec:
         raise ValueError(f"{where}={spec!r} is invalid: allowed is a mapping with keys base "
-                         "(a controller name) and scale (a number in (0, 2])")
+                         "(a controller name), scale (a number in (0, 2]) and hold (env steps "
+                         "per decision)")
     base = spec["base"]
     names = registry.available()
     if base not in names or base in ("bound", "bound-replay", "ppo"):
@@ -58,6 +74,10 @@ def check_residual(spec: Any, env_kwargs: dict[str, Any], where: str = "residual
     if (isinstance(scale, bool) or not isinstance(scale, (int, float))
             or not math.isfinite(scale) or not 0.0 < scale <= 2.0):
         raise ValueError(f"{where}.scale={scale!r} is invalid: allowed range is (0, 2]")
+    hold = spec.get("hold", 1)
+    if isinstance(hold, bool) or not isinstance(hold, int) or not 1 <= hold <= MAX_HOLD:
+        raise ValueError(f"{where}.hold={hold!r} is invalid: allowed is an integer in "
+                         f"[1, {MAX_HOLD}] (env steps per policy decision)")
     if env_kwargs.get("action_mode", "direct") != "direct":
         raise ValueError(f"env.action_mode={env_kwargs['action_mode']!r} is invalid with "
                          f"{where}: allowed is 'direct' (the base controller commands forces)")
@@ -66,7 +86,7 @@ def check_residual(spec: Any, env_kwargs: dict[str, Any], where: str = "residual
             raise ValueError(f"env.{key}={env_kwargs.get(key)!r} is invalid with {where}.base="
                              f"{base!r}: allowed is {val!r} (the sensors the base controller "
                              "needs)")
-    return {"base": str(base), "scale": float(scale)}
+    return {"base": str(base), "scale": float(scale), "hold": int(hold)}
 
 
 class ResidualAction:
@@ -78,11 +98,14 @@ class ResidualAction:
         A direct-mode controller built for the env (``make_controller(name, env)``).
     scale : float
         Residual scale ``s`` (module docstring), in units of the direct action.
+    hold : int
+        Env steps per policy decision (module docstring); the caller holds the residual.
     """
 
-    def __init__(self, base: Controller, scale: float) -> None:
+    def __init__(self, base: Controller, scale: float, hold: int = 1) -> None:
         self.base = base
         self.scale = float(scale)
+        self.hold = int(hold)
 
     def reset(self, n_envs: int) -> None:
         """Clear the base controller for ``n_envs`` rows."""
@@ -115,15 +138,18 @@ class ResidualVecEnv(VecEnvWrapper):
         Registry name of the base controller.
     scale : float
         Residual scale (module docstring).
+    hold : int
+        Env steps per SB3 step (policy decision), module docstring.
     """
 
-    def __init__(self, venv: VecEnv, base: str, scale: float) -> None:
+    def __init__(self, venv: VecEnv, base: str, scale: float, hold: int = 1) -> None:
         from baselines.registry import make_controller
 
         super().__init__(venv)
-        self.residual = ResidualAction(make_controller(base, venv), scale)
+        self.residual = ResidualAction(make_controller(base, venv), scale, hold)
         self._obs: np.ndarray | None = None
         self._starts = np.ones(self.num_envs, dtype=bool)
+        self._held = np.zeros((self.num_envs, venv.action_space.shape[0]), dtype=np.float32)
 
     @property
     def config(self) -> Any:
@@ -140,11 +166,24 @@ class ResidualVecEnv(VecEnvWrapper):
     def step_async(self, actions: np.ndarray) -> None:
         if self._obs is None:
             raise ValueError("ResidualVecEnv.step_async before reset: allowed is reset() first")
-        act = self.residual(self._obs, actions, self._starts)
-        self.venv.step_async(act)
+        self._held = np.asarray(actions, dtype=np.float32).reshape(self._held.shape)
 
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
-        obs, rewards, dones, infos = self.venv.step_wait()
+        B = self.num_envs
+        total = np.zeros(B, dtype=np.float32)
+        ended = np.zeros(B, dtype=bool)
+        infos: list[dict] = [{} for _ in range(B)]
+        held = self._held.copy()
+        obs = self._obs
+        for _ in range(self.residual.hold):
+            act = self.residual(obs, held, self._starts)
+            obs, rewards, dones, step_infos = self.venv.step(act)
+            dones = np.asarray(dones, dtype=bool)
+            total += np.where(ended, np.float32(0.0), rewards)
+            for b in np.flatnonzero(dones & ~ended):
+                infos[b] = step_infos[b]
+            held[dones] = 0.0  # the next episode: the base alone until the next decision
+            ended |= dones
+            self._starts = dones
         self._obs = obs
-        self._starts = np.asarray(dones, dtype=bool).copy()
-        return obs, rewards, dones, infos
+        return obs, total, ended, infos

@@ -222,7 +222,8 @@ def residual_env(cfg: dict[str, Any], venv: Any) -> Any:
         return venv
     from .residual import ResidualVecEnv
 
-    return ResidualVecEnv(venv, cfg["residual"]["base"], cfg["residual"]["scale"])
+    spec = cfg["residual"]
+    return ResidualVecEnv(venv, spec["base"], spec["scale"], spec.get("hold", 1))
 
 
 def make_envs(cfg: dict[str, Any]) -> tuple[Any, Any]:
@@ -280,9 +281,9 @@ def train(cfg: dict[str, Any], run_dir: str | Path, resume: bool = False,
             if set(lr) != {"linear"}:
                 raise ValueError(f"learning_rate={lr!r} is invalid: allowed is a number or "
                                  "{'linear': initial_value}")
-            from stable_baselines3.common.utils import get_linear_fn
+            from stable_baselines3.common.utils import LinearSchedule
 
-            kwargs["learning_rate"] = get_linear_fn(float(lr["linear"]), 0.0, 1.0)
+            kwargs["learning_rate"] = LinearSchedule(float(lr["linear"]), 0.0, 1.0)
         policy, kwargs["policy_kwargs"] = policy_class_and_kwargs(
             cfg["algo"], cfg.get("policy", "MlpPolicy"), kwargs.get("policy_kwargs", {}),
             env_config(cfg.get("env_id", "Hyperloop-v0"), cfg["env"]))
