@@ -121,6 +121,28 @@ def test_short_training_lowers_evaluation_cost(tmp_path):
     assert cost[-1] < cost[0]
 
 
+@pytest.mark.slow
+def test_residual_on_lqr_preview_learns_below_its_base(tmp_path):
+    """The shipped configuration (PPO residual on lqr-preview, decisions at 100 Hz) on 4-span
+    tubes: after 40k decisions (400k env steps) the evaluation cost is below the base
+    controller's on the same evaluation guideways (a zero residual is the base exactly)."""
+    from baselines.scorecard import run_controller
+
+    cfg = load_config(Path(__file__).parents[1] / "agents/ppo/configs/residual_preview.yaml",
+                      {"total_timesteps": 40_000})
+    cfg["env"] = {**cfg["env"], "n_spans": 4}
+    cfg["eval"] = {"seeds": [2000, 2001, 2002, 2003], "freq": 10_000}
+    run = tmp_path / "run"
+    train(cfg, run, progress=False)
+    ev = np.load(run / "eval" / "evaluations.npz")
+    cost = -ev["results"].mean(axis=1)
+    base = np.mean([e.values["cost"] for e in run_controller(
+        "lqr-preview", {"n_spans": 4}, "german-low", cfg["eval"]["seeds"], progress=False)])
+    print(f"base {base:.1f}; evaluation cost by decision:",
+          dict(zip(ev["timesteps"].tolist(), cost.round(1).tolist(), strict=True)))
+    assert cost[-1] < base
+
+
 def test_curve_command_regenerates_the_training_curve_from_the_card(tmp_path):
     """``hyperloop curve`` draws the shipped card's evaluation curve and the PID levels."""
     from agents.policy import SHIPPED_POLICY
