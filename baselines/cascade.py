@@ -5,7 +5,13 @@ Three stages per bogie:
 1. **Outer loop**: the thesis PID on the airgap deviation (eq. 2.23; Table 4.1 gains by
    default, ``gains=TABLE_2_4`` for the thesis's first set), the same
    :class:`~hyperloop_env.pid.DiscretePID` as the ``pid-retuned`` controller of
-   ``Hyperloop-v0``, giving a force demand :math:`F` for :math:`t + \Delta t`.
+   ``Hyperloop-v0``, giving a force demand :math:`F` for :math:`t + \Delta t`, with its
+   derivative gain capped by the supply (:func:`slew_limited_gains`): the derivative term
+   asks for a force rate :math:`k_d\,\ddot e`, and the coil can raise the force at most at
+   :math:`\dot F_{max} = k_i (V_{max} - R i_0)/L_0` (7.0e5 N/s at the baseline), so the
+   per-bogie :math:`k_d` is at most :math:`\dot F_{max}/a_{design}`,
+   :data:`DESIGN_BOGIE_ACC` = 60 m/s^2 (0.48 x Table 4.1's at 330 V; no cap above
+   about 620 V, where the cascade is the thesis PID exactly).
 2. **Inverse force law, in closed form** (no table): :math:`i_{ref} = g^*\sqrt{F/k}` from
    :math:`F = k (i/g)^2`, exact for the model, at the gap predicted for
    :math:`t + \Delta t`, :math:`g^* = g_0 + e + \Delta t\,\dot e` (the observed gap and its
@@ -24,9 +30,25 @@ Three stages per bogie:
 As ``voltage_max`` and ``current_bandwidth_hz`` grow, the magnet's force tends to the demand
 and the cascade tends to the same PID on ``Hyperloop-v0`` (``tests/test_cascade.py``,
 ``scripts/ems_convergence.py``).
+
+Why the cap (``docs/EMS.md`` section 7): with Table 4.1's full derivative gain at 330 V the
+derivative term alone asks for force rates of several 1e5 N/s at the bogie accelerations of
+the irregular guideway (the ideal-actuator PID's bogie acceleration is 31 m/s^2 RMS, 80 m/s^2
+at the 99th percentile), beyond the coil's 7.0e5 N/s. The inner loop then sits at +-V_max
+about 67 % of the time, the current lags the inverse law's gap compensation and the
+magnet's own negative stiffness (k_s = 2.06e6 N/m, 2.4 x the PID's per-bogie k_p) returns:
+the bogie loop limit-cycles at 40-50 Hz, the slew asymmetry (284 V up, 376 V down) lets the
+pod sag, and the episode ends in a loss of lift (2 of 100 irregular guideways, seeds
+2040-2139, and 2 of 10 of the scorecard's seeds). Retiming the reference to the slew
+(a rate limit on ``i_ref``, with or without outer anti-windup) or low-passing the
+derivative does not help (both add lag); capping the derivative does.
+:data:`DESIGN_BOGIE_ACC` was chosen on seeds 2000-2009 and 2040-2139 (45 spans): 40 m/s^2
+lost one of 12 pods, 58-80 m/s^2 none of 112.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 
@@ -36,7 +58,46 @@ from hyperloop_env.pid import DiscretePID
 
 from .base import Controller
 
-__all__ = ["CascadeController", "cascade"]
+__all__ = ["DESIGN_BOGIE_ACC", "CascadeController", "cascade", "slew_limited_gains"]
+
+#: Bogie acceleration [m/s^2] at which the outer loop's derivative term may ask for the
+#: coil's fastest force rise (module docstring; about 2 x the ideal-actuator loop's RMS).
+DESIGN_BOGIE_ACC = 60.0
+
+
+def slew_limited_gains(gains: PIDGains, magnet, n_bogies: int,
+                       design_acc: float = DESIGN_BOGIE_ACC) -> PIDGains:
+    r"""``gains`` with the per-bogie derivative gain capped at :math:`\dot F_{max}/a`.
+
+    Parameters
+    ----------
+    gains : PIDGains
+        Vehicle gains.
+    magnet : ElectromagnetParams
+        The coil (:attr:`~hyperloop_env.electromagnet.ElectromagnetParams.force_slew_rate`).
+    n_bogies : int
+    design_acc : float
+        Design bogie acceleration a [m/s^2] (> 0).
+
+    Returns
+    -------
+    PIDGains
+        ``gains`` itself when the cap is inactive, else a copy with a smaller ``kd``.
+
+    Examples
+    --------
+    >>> from hyperloop_env.electromagnet import BASELINE_ELECTROMAGNET as em
+    >>> g = slew_limited_gains(TABLE_4_1, em, 20)
+    >>> round(g.per_bogie(20)[2]), round(TABLE_4_1.per_bogie(20)[2])
+    (11739, 24248)
+    """
+    if not design_acc > 0:
+        raise ParameterError(f"design_acc={design_acc} is invalid: allowed range is > 0 m/s^2")
+    kd_max = magnet.force_slew_rate / float(design_acc)
+    kd = gains.per_bogie(n_bogies)[2]
+    if kd <= kd_max:
+        return gains
+    return replace(gains, kd=gains.kd * kd_max / kd)
 
 
 class CascadeController(Controller):
@@ -49,16 +110,21 @@ class CascadeController(Controller):
     gains : PIDGains
         Outer-loop vehicle gains (divided by the number of bogies).
     name : str
+    design_acc : float or None
+        Design bogie acceleration of the derivative cap [m/s^2]
+        (:func:`slew_limited_gains`); ``None`` runs ``gains`` uncapped.
     """
 
-    def __init__(self, config, gains: PIDGains = TABLE_4_1, name: str = "cascade") -> None:
+    def __init__(self, config, gains: PIDGains = TABLE_4_1, name: str = "cascade",
+                 design_acc: float | None = DESIGN_BOGIE_ACC) -> None:
         super().__init__(config)
         if getattr(config, "ENV_ID", None) != "HyperloopEMS-v0" or config.action_mode != "current":
             raise ParameterError(f"action_mode={config.action_mode!r} is invalid for the cascade "
                                  "controller: allowed is 'current' on HyperloopEMS-v0")
-        self.gains = gains
-        self.name = name
         em = config.magnet_params
+        self.gains = gains if design_acc is None else slew_limited_gains(
+            gains, em, config.pod.n_bogies, design_acc)
+        self.name = name
         self.k = em.force_constant
         self.g0 = float(config.nominal_gap)
         self.i_max = em.current_max

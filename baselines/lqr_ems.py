@@ -18,6 +18,31 @@ State ``x = [xe, delta i]`` (``ne + n``), input the coil-voltage deviation
 ``delta u = u - R i0`` [V]. The model is discretised with a zero-order hold over one control
 period (``control.c2d``; the env holds the voltage over the step).
 
+Exact linearisation of the magnet (in the controller)
+-----------------------------------------------------
+The LQR and the filter work on that linear model, but the controller talks to the magnet
+in coordinates in which the magnet *is* that model at any gap. The measured current ``i``
+enters the filter as the design current that makes the true force,
+``delta i = (k (i/g)^2 - F0 + k_s e) / k_i`` (:meth:`EMSLQGController.linear_current`), so
+``delta F = k_i delta i - k_s e`` holds exactly. The force obeys, exactly,
+``F' = b(i, g) (u - R i)`` with ``b = 2 k i / (g^2 L(g))`` (:func:`force_rate_gain`;
+``i/g`` without leakage: the force at constant flux does not depend on the gap), while the
+design model has ``F' = b0 (delta u - R delta i)`` with ``b0 = b(i0, g0)``. The controller
+therefore applies ``u = R i + (b0 / b) (delta u - R delta i)`` and feeds the filter the
+design voltage of what the supply applied (the inverse map of the clipped voltage). With
+no leakage the map is exact to first order in the step (the motional term of the model is
+then matched too); with leakage a term ``(2F/g)(1 - L_m/L) g'`` is left out.
+
+Why: with the design model applied directly (voltage ``u = R i0 + delta u``) the loop was
+linear only near the nominal gap. The irregular guideway drives the gap 4-6 mm from
+nominal (the ideal-force ``lqr`` reaches 5.7-6.9 mm on the same guideways), where
+``k_s = 2F/g`` and ``k_i`` are up to 2x their nominal values, and the pod drifted into
+contact (seeds 2000-2009, 45 spans: 1 of 10 at 330 V, 2 at 660 V; with a 3x gap weight
+none at 330 V but 3 at 1.3 kV and, at 10x, all 10 at 1.3 kV). That is why it got worse
+as V_max rose: the clipping at +-V_max was what kept the mismatched high-gain law in
+check, and a larger supply removed it. With the exact linearisation: none of 10 at 330 V
+or 1.3 kV, for both gap weights.
+
 LQR (``control.dlqr``)
 ----------------------
 State ``X = [x, int e]``; stage cost the scorecard's terms on the linear model (gap
@@ -33,9 +58,10 @@ loses the pod (the study with that choice: 2 of 5 episodes terminated at 660 V, 
 Kalman filter (``control.dlqe``)
 --------------------------------
 Stationary filter on ``x`` from the sensor channels (gap errors, bogie accelerations, body
-heave acceleration, pitch rate) and the coil currents; process noise: the surface noise of
-the spectrum and a voltage uncertainty per bogie; driven by the voltages the supply actually
-applies (commands clipped to +-V_max). Saturated sensor channels get zero innovation. The
+heave acceleration, pitch rate) and the coil currents (in the design coordinates above);
+process noise: the surface noise of the spectrum and a voltage uncertainty per bogie; driven
+by the voltages the supply actually applies (commands clipped to +-V_max, mapped back).
+Saturated sensor channels get zero innovation. The
 first steps of each episode use the time-varying gains of the Kalman recursion from a wide
 prior (:data:`START_PRIOR_FACTOR` x the stationary covariance) until they are within 1 % of
 the stationary gain: the bogies start moving with the surface (``Hyperloop-v0``'s starting
@@ -63,7 +89,7 @@ from hyperloop_env.params import ParameterError
 from .base import Controller
 from .lqg import TUNED_GAP_FACTOR, TUNED_Q_INT, TUNED_R_MARGIN, surface_model_continuous
 
-__all__ = ["EMSLQGController", "EMSLQGDesign", "design_lqr_ems", "lqr_ems"]
+__all__ = ["EMSLQGController", "EMSLQGDesign", "design_lqr_ems", "force_rate_gain", "lqr_ems"]
 
 #: measurement-noise floors [SI]: gap [m], bogie acc [m/s^2], body acc [m/s^2],
 #: pitch rate [rad/s], coil current [A]
@@ -83,12 +109,18 @@ VOLTAGE_SCALE = 330.0
 #: filter has seen nothing of the surface the bogies already move with (issue 8's start,
 #: slope x speed). With the stationary gain from rest the pod was lost within 40-110 steps on
 #: most irregular guideways (training seeds 0-3: 2 of 4 at 10x, none at 100x or 1000x).
+#: Reviewed with the exact linearisation (seeds 2000-2009, 45 spans, 330 V): 1x (no start
+#: gains) lost 1 of 10, 10x and 100x none, costs 40,970 and 40,958.
 START_PRIOR_FACTOR = 100.0
 #: The start gains run until they are within this relative distance (1 %, in the filter's
 #: scaled coordinates) of the stationary gain: 106 steps at the baseline.
 START_GAIN_TOL = 1e-2
 #: ... or for at most this many control steps.
 START_GAIN_MAX_STEPS = 400
+#: Floors of the exact linearisation: gap [x g0] and current [A] (the force-rate gain
+#: ``b = 2 k i / (g^2 L)`` vanishes with the current; 0.1 A is 0.4 % of i0).
+MIN_GAP_FRACTION = 0.05
+MIN_CURRENT = 0.1
 
 
 @dataclass(frozen=True)
@@ -287,8 +319,15 @@ class EMSLQGController(Controller):
         n = self.n
         nxm = d.Ad.shape[0]
         self.int_limit = float(int_limit)
-        self.vmax = config.magnet_params.voltage_max
-        self.u0 = config.magnet_params.resistance * config.nominal_currents
+        em = self.magnet = config.magnet_params
+        self.vmax = em.voltage_max
+        self.u0 = em.resistance * config.nominal_currents
+        # exact linearisation of the magnet (module docstring): per bogie F0, i0, k_s, k_i
+        self._f0 = np.asarray(config.static_forces, float)
+        self._i0 = np.asarray(config.nominal_currents, float)
+        self._g0 = float(config.nominal_gap)
+        self._ks, self._ki = 2.0 * self._f0 / self._g0, 2.0 * self._f0 / self._i0
+        self._b0 = force_rate_gain(em, self._i0, self._g0)
         self._Kx, self._Ki = d.K[:, :nxm].T.copy(), d.K[:, nxm:].T.copy()
         self._AdT, self._BdT, self._CyT, self._MfT = d.Ad.T.copy(), d.Bd.T.copy(), \
             d.Cy.T.copy(), d.Mf.T.copy()
@@ -310,9 +349,26 @@ class EMSLQGController(Controller):
         self._integ[rows] = 0.0
         self._age[rows] = 0
 
+    def linear_current(self, gap_error: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """The design model's current deviation [A] (B, n) that makes the magnet's true force.
+
+        ``(k (i/g)^2 - F0 + k_s e) / k_i``: with it ``delta F = k_i delta i - k_s e`` holds
+        exactly at any gap ``g = g0 + e`` [m] and current ``i`` [A].
+        """
+        g = np.maximum(self._g0 + gap_error, MIN_GAP_FRACTION * self._g0)
+        f = self.magnet.force_constant * (current / g) ** 2
+        return (f - self._f0 + self._ks * gap_error) / self._ki
+
     def _act(self, obs: np.ndarray) -> np.ndarray:
+        n = self.n
         raw = obs[:, self._ycols].astype(float)
         y = raw * self._yscale
+        e = y[:, :n]
+        current = np.maximum(self._i0 + y[:, -n:], 0.0)
+        y[:, -n:] = self.linear_current(e, current)  # measured in the design coordinates
+        # the voltage changes the force at b(i, g) (u - R i), designed at b0 (u - R i0 - ...)
+        b = force_rate_gain(self.magnet, np.maximum(current, MIN_CURRENT),
+                            np.maximum(self._g0 + e, MIN_GAP_FRACTION * self._g0))
         innov = y - self._xp @ self._CyT
         innov[np.abs(raw) >= OBS_CLIP] = 0.0
         xpost = self._xp + innov @ self._MfT
@@ -321,13 +377,28 @@ class EMSLQGController(Controller):
             xpost[young] = self._xp[young] + np.einsum(
                 "bij,bj->bi", self._Mstart[self._age[young]], innov[young])
         self._age += 1
-        du = -(xpost @ self._Kx + self._integ @ self._Ki)
-        act = np.clip(du / self.vmax, -1.0, 1.0).astype(np.float32)
-        applied = np.clip(self.u0 + act.astype(float) * self.vmax, -self.vmax, self.vmax) - self.u0
+        du = -(xpost @ self._Kx + self._integ @ self._Ki)  # on the design model [V]
+        r = self.magnet.resistance
+        di = y[:, -n:]
+        u = r * current + self._b0 / b * (du - r * di)
+        act = np.clip((u - self.u0) / self.vmax, -1.0, 1.0).astype(np.float32)
+        u_app = np.clip(self.u0 + act.astype(float) * self.vmax, -self.vmax, self.vmax)
+        # what the supply gave, in design terms
+        applied = r * di + b / self._b0 * (u_app - r * current)
         self._integ = np.clip(self._integ + self.dt * y[:, :self.n], -self.int_limit,
                               self.int_limit)
         self._xp = xpost @ self._AdT + applied @ self._BdT
         return act
+
+
+def force_rate_gain(magnet, current, gap):
+    r"""Gain ``b`` [N/(V s)] of the force rate on the coil voltage, :math:`\dot F = b\,(u - R i)`.
+
+    From :math:`F = k (i/g)^2` and :math:`\dot\lambda = u - R i`:
+    :math:`b = 2F/(i L(g)) = 2 k i / (g^2 L(g))`, which is :math:`i/g` without leakage (the
+    force at constant flux does not depend on the gap). Arrays broadcast; ``current`` > 0.
+    """
+    return 2.0 * magnet.force_constant * current / (gap ** 2 * magnet.inductance(gap))
 
 
 def lqr_ems(env) -> EMSLQGController:

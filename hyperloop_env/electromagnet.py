@@ -285,6 +285,16 @@ class ElectromagnetParams:
         return 2.0 * self.nominal_force / self.nominal_current
 
     @property
+    def force_slew_rate(self) -> float:
+        """Fastest rise of the force at the nominal point, k_i (V_max - R i0) / L0 [N/s].
+
+        Linearised, the supply at +V_max and the gap held: the current rises at
+        (V_max - R i0) / L0 and each ampere adds k_i. 7.0e5 N/s for the baseline magnet.
+        """
+        return self.current_gain * (self.voltage_max - self.nominal_voltage) \
+            / self.nominal_inductance
+
+    @property
     def pole_width(self) -> float:
         """Pole width A / magnet_length [m]."""
         return self.pole_area / self.magnet_length
