@@ -7,7 +7,9 @@
   parameters (``voltage_max``; the coil inductance through ``turns``).
 
 Both run the scorecard's own episode loop (:func:`baselines.scorecard.run_controller`) and
-return tidy rows (one per point and controller, means over the seeds).
+return tidy rows (one per point and controller, means over the seeds). As on the scorecard, a
+row with a terminated episode has no summed cost (``cost`` and its ratios are NaN; its
+``terminations`` count the lost pods) and every row has ``cost_per_step``.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .scorecard import EMS_METRICS, run_controller
+from .scorecard import EMS_METRICS, complete_mean, cost_per_step, run_controller
 
 __all__ = ["COMPARED", "EMS_ID", "cascade_vs_ideal", "inner_loop_substeps", "magnet_sweep",
            "write_rows_csv"]
@@ -41,7 +43,11 @@ def inner_loop_substeps(bandwidth_hz: float, dt: float = 1e-3, resolution: float
 
 
 def _means(episodes, keys) -> dict:
-    return {k: float(np.mean([e.values[k] for e in episodes])) for k in keys}
+    """Means over the seeds by the scorecard's rule (:func:`~baselines.scorecard.complete_mean`:
+    a summed cost of a set with a terminated episode is NaN) and ``cost_per_step``."""
+    out = {k: complete_mean(episodes, k) for k in keys}
+    out["cost_per_step"] = float(np.mean(cost_per_step(episodes)))
+    return out
 
 
 def cascade_vs_ideal(levels: Iterable[tuple[float, float]], seeds: list[int], env_kwargs: dict,

@@ -50,10 +50,12 @@ State ``X = [x, int e]``; stage cost the scorecard's terms on the linear model (
 effort ``r mean (delta F / F_static)^2``), an integral term
 ``q_int mean (int e dt / (gap_cost_scale 1 s))^2`` and a voltage term
 ``r_u mean (delta u / u_scale)^2`` (the input weight: it keeps the commands mostly inside
-the baseline supply's +-330 V). ``u_scale`` is a fixed 330 V, not the env's V_max: with the
-weight tied to V_max a larger supply would buy a higher-gain design, which on this model
-loses the pod (the study with that choice: 2 of 5 episodes terminated at 660 V, 5 of 5 at
-1.3 kV). With it fixed, a larger V_max only relaxes the saturation.
+the supply's +-V_max). ``u_scale`` is the env's V_max: the weight is on the normalised
+action, so a larger supply buys a higher-gain design. Before the exact linearisation above
+that design lost the pod (2 of 5 episodes at 660 V, 5 of 5 at 1.3 kV, 8 spans), and the
+scale was held at 330 V; with it (seeds 2000-2009, 45 spans) the mean cost falls with the
+supply, 44.2k (220 V) > 41.0k (330 V) > 36.9k (660 V) > 34.0k (1.3 kV), none lost, while
+the fixed 330 V scale stays at 41k above 330 V and loses 2 of 10 pods at 220 V.
 
 Kalman filter (``control.dlqe``)
 --------------------------------
@@ -103,8 +105,6 @@ DEFAULT_MEAS_NOISE = (1e-5, 1e-2, 1e-3, 1e-5, 1e-2)
 #: input) is worth more than the last 6 %.
 TUNED_R_U = 10.0
 TUNED_VOLTAGE_NOISE = 10.0
-#: Voltage scale of the input weight [V] (the baseline V_max).
-VOLTAGE_SCALE = 330.0
 #: Prior covariance of the estimate at an episode start, in units of the stationary one: the
 #: filter has seen nothing of the surface the bogies already move with (issue 8's start,
 #: slope x speed). With the stationary gain from rest the pod was lost within 40-110 steps on
@@ -182,7 +182,7 @@ def magnet_model(config):
 
 def design_lqr_ems(config, q_gap: float | None = None, q_acc: float | None = None,
                    r: float | None = None, r_u: float = TUNED_R_U, q_int: float = TUNED_Q_INT,
-                   voltage_noise: float = TUNED_VOLTAGE_NOISE, u_scale: float = VOLTAGE_SCALE,
+                   voltage_noise: float = TUNED_VOLTAGE_NOISE, u_scale: float | None = None,
                    meas_noise: tuple = DEFAULT_MEAS_NOISE) -> EMSLQGDesign:
     """Solve the LQR (``control.dlqr``) and Kalman (``control.dlqe``) problems.
 
@@ -194,8 +194,8 @@ def design_lqr_ems(config, q_gap: float | None = None, q_acc: float | None = Non
         ``2 w_gap``, ``w_acc``, ``w_effort + 1``).
     r_u : float
         Weight of ``mean (delta u / u_scale)^2`` (> 0).
-    u_scale : float
-        Voltage scale of that weight [V] (default :data:`VOLTAGE_SCALE`).
+    u_scale : float or None
+        Voltage scale of that weight [V] (default the env's ``voltage_max``).
     q_int : float
         Integral weight.
     voltage_noise : float
@@ -236,7 +236,10 @@ def design_lqr_ems(config, q_gap: float | None = None, q_acc: float | None = Non
     Q = np.zeros((nX, nX))
     Q[:nxm, :nxm] = Cz.T @ Cz
     Q[nxm:, nxm:] = (q_int / n) / cfg.gap_cost_scale ** 2 * np.eye(n)
-    R = (r_u / n) / float(u_scale) ** 2 * np.eye(n)
+    u_scale = vmax if u_scale is None else float(u_scale)
+    if not u_scale > 0:
+        raise ParameterError(f"u_scale={u_scale} is invalid: allowed range is > 0 V")
+    R = (r_u / n) / u_scale ** 2 * np.eye(n)
     AX = np.zeros((nX, nX))
     AX[:nxm, :nxm] = Ad
     AX[nxm:, :nxm] = dt * sel_e

@@ -9,6 +9,19 @@ half-width (Student t) over the irregular seeds.
 Results are written as they come (``episodes.jsonl``, one line per episode) and a rerun with
 the same output folder skips what is already there, so an interrupted benchmark resumes.
 
+Terminated episodes
+-------------------
+The episode cost is a sum over the steps, so an episode that ends early (magnet contact,
+loss of lift, non-finite state) sums fewer steps and looks cheaper than one that carried the
+pod to the end of the tube. The scorecard therefore never averages, ranks or ratios summed
+costs over episodes that did not all finish: in a row with a terminated episode the summed
+metrics (:data:`SUMMED_METRICS`: ``cost``, ``cost_gap``, ``cost_acc``, ``cost_effort``), their
+CIs and ``cost_over_bound`` are NaN (``null`` in JSON, ``nan`` in the table), the
+``terminations`` column counts the lost pods, and every row also gets ``cost_per_step``,
+the mean over its episodes of ``cost / steps``, the one cost figure that compares an
+episode cut short with a complete one (the steps it had). A row without terminations is
+unchanged. :func:`complete_mean` is the rule, used by the EMS studies as well.
+
 Non-causal references
 ---------------------
 With ``bound=True`` the scorecard adds the row ``bound``: per episode, the optimum of the same
@@ -59,6 +72,24 @@ METRICS = (
 #: Extra metrics of envs with an electromagnet stage (``HyperloopEMS-v0``): mean levitation
 #: loss R i^2 [W per tonne of pod] and share of coil substeps at the voltage limit [-].
 EMS_METRICS = ("coil_power_w_per_t", "voltage_limit_share")
+
+
+#: Metrics summed over an episode's steps: not comparable between episodes of different
+#: length, so never averaged over a set with a terminated episode (module docstring).
+SUMMED_METRICS = ("cost", "cost_gap", "cost_acc", "cost_effort")
+
+
+def complete_mean(episodes: list[Episode], key: str) -> float:
+    """Mean of ``values[key]`` over ``episodes``; NaN for a summed metric
+    (:data:`SUMMED_METRICS`) when any episode terminated (module docstring)."""
+    if key in SUMMED_METRICS and any(e.values["terminated"] for e in episodes):
+        return math.nan
+    return float(np.mean([e.values[key] for e in episodes]))
+
+
+def cost_per_step(episodes: list[Episode]) -> np.ndarray:
+    """``cost / steps`` of each episode, comparable between complete and terminated ones."""
+    return np.array([float(e.values["cost"]) / max(int(e.values["steps"]), 1) for e in episodes])
 
 
 def metric_names(values: dict) -> tuple[str, ...]:
@@ -226,6 +257,9 @@ def aggregate(episodes: list[Episode], controllers: list[str]) -> dict[str, dict
         if smooth:
             for m in metric_names(smooth[0].values):
                 res[f"smooth_{m}"] = _num(smooth[0].values[m])  # None: not defined (NaN)
+                if m in SUMMED_METRICS and smooth[0].values["terminated"]:
+                    res[f"smooth_{m}"] = math.nan  # cut short: not comparable
+            res["smooth_cost_per_step"] = float(cost_per_step(smooth)[0])
             res["smooth_comfort_class"] = smooth[0].values["comfort_class"]
         if irr:
             for m in metric_names(irr[0].values):
@@ -235,8 +269,12 @@ def aggregate(episodes: list[Episode], controllers: list[str]) -> dict[str, dict
                 # has no mean: NaN, written as null
                 mean, half = metrics.mean_ci(vals) if np.isfinite(vals).all() else (math.nan,
                                                                                     math.nan)
+                if m in SUMMED_METRICS and math.isnan(complete_mean(irr, m)):
+                    mean, half = math.nan, math.nan  # a pod lost: the sums are not comparable
                 res[m] = float(mean)
                 res[f"{m}_ci95"] = float(half)
+            res["cost_per_step"], res["cost_per_step_ci95"] = (
+                float(v) for v in metrics.mean_ci(cost_per_step(irr)))
             res["terminations"] = int(sum(e.values["terminated"] for e in irr))
             res["comfort_class"] = metrics.comfort_class(res["body_acc_wk_rms"])
             res["n_seeds"] = len(irr)
@@ -244,9 +282,12 @@ def aggregate(episodes: list[Episode], controllers: list[str]) -> dict[str, dict
         irr_r = np.array([r for e, r in ratios if e.controller == name
                           and e.guideway != "smooth"])
         if smooth_r:
-            res["smooth_cost_over_bound"] = smooth_r[0]
+            res["smooth_cost_over_bound"] = (math.nan if smooth and smooth[0].values["terminated"]
+                                             else smooth_r[0])
         if irr_r.size:
             mean, half = metrics.mean_ci(irr_r)
+            if res.get("terminations"):
+                mean, half = math.nan, math.nan
             res["cost_over_bound"] = float(mean)
             res["cost_over_bound_ci95"] = float(half)
         out[name] = res
@@ -507,7 +548,8 @@ def plot_scorecard(path: Path, summary: dict) -> Path:
 
 def format_table(summary: dict) -> str:
     rows = [
-        ("cost", "cost", 1), ("airgap_rms_mm", "gap RMS mm", 3), ("airgap_max_mm", "gap max mm", 2),
+        ("cost", "cost", 1), ("cost_per_step", "cost/step", 3),
+        ("airgap_rms_mm", "gap RMS mm", 3), ("airgap_max_mm", "gap max mm", 2),
         ("body_acc_rms", "acc RMS", 3), ("body_acc_wk_rms", "acc Wk RMS", 3),
         ("body_acc_max", "acc max", 2), ("sperling_wz", "Wz", 2),
         ("force_rms_over_static_n", "dF RMS N", 0), ("force_peak_over_static", "F peak/st", 2),

@@ -1,17 +1,19 @@
 """How much does the ideal actuator flatter the controllers? Scorecard cost vs V_max and vs L0.
 
-Run: ``python scripts/ems_study.py [--seeds 1000-1004] [--spans 8]``. ``cascade`` and
+Run: ``python scripts/ems_study.py [--seeds 1000-1009] [--spans 45]``. ``cascade`` and
 ``lqr-ems`` on ``HyperloopEMS-v0`` over irregular German-low guideways (the scorecard's
-held-out seeds 1000-1004; an 8-span tube, 997 steps, instead of the scorecard's 45 spans, to
-keep the study to minutes), against their ideal-actuator counterparts on ``Hyperloop-v0``
-(``pid-retuned``, ``lqr``) on the same guideways:
+held-out seeds 1000-1009 on its 45-span tube, about a minute), against their ideal-actuator
+counterparts on ``Hyperloop-v0`` (``pid-retuned``, ``lqr``) on the same guideways:
 
 * ``voltage_max`` from 100 V (2.2x the holding voltage R i0 = 46 V) to 1.3 kV;
 * the coil inductance L0 = mu0 N^2 A / (2 g0) through the turns N at fixed geometry, R,
   V_max and ampere-turn limit (``current_max = 60 A x 640 / N``): L0 scales as N^2, the
   nominal current as 1/N, the force slew rate k_i (V_max - R i0) / L0 about as 1/N.
 
-Rows are saved as they finish (``out/ems_study/rows.json``, atomic) and a rerun resumes.
+A point where a pod was lost has no cost and no ratio (``nan``: the scorecard's rule, a
+shortened episode sums fewer steps) and counts its terminations; ``cost/step`` is given for
+every point. Rows are saved as they finish (``out/ems_study/rows.json``, atomic) and a
+rerun resumes.
 Writes ``docs/figures/ems_study_{voltage,inductance}.csv`` and ``ems_study.png``; prints
 the tables.
 """
@@ -30,7 +32,7 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_
 from tqdm.auto import tqdm  # noqa: E402
 
 from baselines.ems_studies import COMPARED, magnet_sweep, write_rows_csv  # noqa: E402
-from baselines.scorecard import run_controller  # noqa: E402
+from baselines.scorecard import complete_mean, run_controller  # noqa: E402
 from hyperloop_cli.benchmark import parse_seeds  # noqa: E402
 from hyperloop_env.electromagnet import BASELINE_ELECTROMAGNET as EM  # noqa: E402
 from hyperloop_env.io import write_json  # noqa: E402
@@ -47,8 +49,8 @@ def turns_point(n: float) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=parse_seeds, default=list(range(1000, 1005)))
-    ap.add_argument("--spans", type=int, default=8)
+    ap.add_argument("--seeds", type=parse_seeds, default=list(range(1000, 1010)))
+    ap.add_argument("--spans", type=int, default=45)
     ap.add_argument("--out", default="docs/figures")
     ap.add_argument("--cache", default="out/ems_study/rows.json")
     args = ap.parse_args()
@@ -63,7 +65,7 @@ def main() -> None:
         ideal = IDEAL[name]
         if ideal not in done["ideal"]:
             eps = run_controller(ideal, env, "german-low", args.seeds, progress=False)
-            done["ideal"][ideal] = {k: sum(e.values[k] for e in eps) / len(eps) for k in COMPARED}
+            done["ideal"][ideal] = {k: complete_mean(eps, k) for k in COMPARED}
             write_json(cache, done)
     jobs = [("voltage", {"voltage_max": v}) for v in VOLTAGES] + \
            [("inductance", turns_point(n)) for n in TURNS]
@@ -91,13 +93,15 @@ def main() -> None:
         rows = sorted(done[study], key=lambda r: (r["controller"], r[key]))
         extra = " L0 [H]" if study == "inductance" else ""
         head = (f"{'controller':10s} {key + (' [' + unit + ']' if unit else ''):>14s}{extra:>8s} "
-                f"{'cost':>9s} {'/ideal':>7s} {'gap RMS mm':>11s} {'acc RMS':>8s} "
+                f"{'cost':>9s} {'/ideal':>7s} {'cost/step':>9s} {'gap RMS mm':>11s} "
+                f"{'acc RMS':>8s} "
                 f"{'R i^2 W/t':>10s} {'at V_max':>9s} {'term.':>6s}")
         print(f"\n{study}\n{head}\n" + "-" * len(head))
         for r in rows:
             lx = f" {r['inductance_h']:7.3f}" if study == "inductance" else ""
             print(f"{r['controller']:10s} {r[key]:14.0f}{lx} {r['cost']:9.0f} "
-                  f"{r['cost_over_ideal']:7.3f} {r['airgap_rms_mm']:11.3f} "
+                  f"{r['cost_over_ideal']:7.3f} {r['cost_per_step']:9.3f} "
+                  f"{r['airgap_rms_mm']:11.3f} "
                   f"{r['body_acc_rms']:8.3f} "
                   f"{r['coil_power_w_per_t']:10.0f} {r['voltage_limit_share']:9.3f} "
                   f"{r['terminations']:6d}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from baselines.cascade import DESIGN_BOGIE_ACC
 from baselines.ems_studies import cascade_vs_ideal, inner_loop_substeps
 from baselines.registry import available, make_controller
 from baselines.scorecard import format_table, run_scorecard
@@ -27,7 +28,8 @@ def test_registry_lists_ems_controllers_for_their_env_only():
 def test_cascade_converges_to_the_ideal_actuator():
     """The thesis's assumption: a stiff supply and a fast inner loop make the magnet ideal.
 
-    Same outer PID (Table 4.1) on the same guideways (seeds 1000, 1001, 4 spans). The
+    Same outer PID (Table 4.1; the cascade's derivative cap, active at 330 V, is off from
+    about 620 V) on the same guideways (seeds 1000, 1001, 4 spans). The
     relative distance of the scorecard metrics to the PID on ``Hyperloop-v0`` shrinks as
     V_max and the inner bandwidth grow; at 10 kV / 3 kHz it is below 1 % (what remains is
     the inner loop's 53 us lag and the rounding of the gap prediction; measured 0.1 %).
@@ -109,19 +111,19 @@ def test_short_ems_training_lowers_evaluation_cost(tmp_path):
     assert cost[-1] < cost[0]
 
 
-def _energy_balance(dt, guideway):
+def _energy_balance(dt, guideway, design_acc=DESIGN_BOGIE_ACC):
     """Over one episode with the cascade: (energy in, loss, change of W, magnet work) [J].
 
     The work is -sum (F_k + F_k+1)/2 (g_k+1 - g_k) over bogies and steps (Newmark's
     trapezoidal force), with g = g0 + e the gap (so it includes the work against the guideway
     profile that the propulsion supplies).
     """
-    from baselines.cascade import cascade
+    from baselines.cascade import CascadeController
     from hyperloop_env.electromagnet import magnetic_energy
 
     env = HyperloopEMSEnv(n_spans=2, action_mode="current", dt=dt, guideway=guideway)
     obs, _ = env.reset(seed=1000)
-    ctl = cascade(env)
+    ctl = CascadeController.from_env(env, design_acc=design_acc)
     ctl.reset(1)
     core = env.core
     st, coil = core.sim.state, core.ems_state
@@ -149,11 +151,15 @@ def _energy_balance(dt, guideway):
 def test_energy_balance_over_an_episode():
     """Energy in = R i^2 loss + change of magnetic energy + the magnets' work.
 
-    Smooth guideway (the gap moves with the tube): residual 4.0e-5 of the input at 1 ms
-    (0.46 % of the 59 J exchanged with the mechanics), and 4.1x smaller at 0.5 ms (second
-    order; required > 3x). On an irregular guideway the residual is 0.28 % of the input at
-    1 ms (required 0.5 %): the coil sees the gap extrapolated linearly to t + dt, and the
-    profile (linear on a 0.1 m grid) has kinks within each 0.3 m step; at 0.5 ms it is 1.2e-4.
+    Smooth guideway (the gap moves with the tube), default cascade: residual 6.2e-5 of the
+    input at 1 ms, 4.0x smaller at 0.5 ms (second order; required > 3x). Irregular
+    guideway (seed 1000, 2 spans) with the thesis PID uncapped (the motion of the original
+    check): 0.27 % of the input at 1 ms (required 0.5 %), 0.13 % at 0.5 ms. The coil sees
+    the gap extrapolated linearly to t + dt, and the profile (linear on a 0.1 m grid) has
+    kinks within each 0.3 m step; the residual is the force fluctuation times that
+    prediction error, so it depends on the motion: with the default cascade (derivative
+    capped by the supply, a less damped bogie) 0.62 % at 1 ms and 0.24 % at 0.5 ms
+    (required 1 %; docs/EMS.md section 4).
     """
     res = {}
     for dt in (1e-3, 5e-4):
@@ -163,6 +169,94 @@ def test_energy_balance_over_an_episode():
               f"{work:.3f} + residual {res[dt]:.4f}")
         assert abs(res[dt]) < 5e-4 * e_in
     assert abs(res[1e-3]) > 3.0 * abs(res[5e-4])
-    e_in, loss, dw, work = _energy_balance(1e-3, "german-low")
-    print(f"irregular: in {e_in:.1f} J, residual {e_in - loss - dw - work:.3f} J")
-    assert abs(e_in - loss - dw - work) < 5e-3 * e_in
+    for design_acc, tol in ((None, 5e-3), (DESIGN_BOGIE_ACC, 1e-2)):
+        e_in, loss, dw, work = _energy_balance(1e-3, "german-low", design_acc)
+        print(f"irregular, design_acc={design_acc}: in {e_in:.1f} J, residual "
+              f"{e_in - loss - dw - work:.3f} J")
+        assert abs(e_in - loss - dw - work) < tol * e_in
+
+
+def test_slew_cap_of_the_cascade_derivative():
+    """kd per bogie <= k_i (V_max - R i0) / L0 / a_design: 7.04e5 N/s / 60 m/s^2 at 330 V
+    (0.48 x Table 4.1's 24,248 N s/m); no cap at 1 kV, where the cascade is the thesis PID."""
+    from dataclasses import replace
+
+    from baselines.cascade import slew_limited_gains
+    from hyperloop_env.electromagnet import BASELINE_ELECTROMAGNET as EM
+    from hyperloop_env.params import TABLE_4_1
+
+    assert EM.force_slew_rate == pytest.approx(
+        EM.current_gain * (330.0 - EM.nominal_voltage) / EM.nominal_inductance)
+    assert EM.force_slew_rate == pytest.approx(7.043e5, rel=1e-3)
+    g = slew_limited_gains(TABLE_4_1, EM, 20)
+    kp, ki, kd = g.per_bogie(20)
+    assert kd == pytest.approx(EM.force_slew_rate / 60.0)
+    assert (kp, ki) == TABLE_4_1.per_bogie(20)[:2]
+    assert slew_limited_gains(TABLE_4_1, replace(EM, voltage_max=1000.0), 20) is TABLE_4_1
+    with pytest.raises(ValueError, match="design_acc=0"):
+        slew_limited_gains(TABLE_4_1, EM, 20, design_acc=0)
+
+
+def test_lqr_ems_exact_linearisation_of_the_magnet():
+    """The design current makes the true force at any gap, and b(i, g) is dF/dlambda."""
+    from baselines.lqr_ems import force_rate_gain
+    from hyperloop_env.electromagnet import ElectromagnetParams, flux_linkage, force
+
+    ctl = make_controller("lqr-ems", HyperloopEMSEnv(action_mode="voltage", **SHORT))
+    rng = np.random.default_rng(0)
+    e = rng.uniform(-6e-3, 6e-3, (3, ctl.n))
+    i = rng.uniform(5.0, 55.0, (3, ctl.n))
+    di = ctl.linear_current(e, i)
+    f = force(ctl.magnet, i, 0.01 + e)
+    np.testing.assert_allclose(ctl._ki * di - ctl._ks * e, f - ctl._f0, rtol=1e-12, atol=1e-8)
+    for em in (ctl.magnet, ElectromagnetParams(leakage_inductance=0.05)):
+        g, cur, h = 0.013, 30.0, 1e-4
+        lam = flux_linkage(em, cur, g)
+        fd = (force(em, (lam + h) / em.inductance(g), g)
+              - force(em, (lam - h) / em.inductance(g), g)) / (2 * h)
+        assert force_rate_gain(em, cur, g) == pytest.approx(fd, rel=1e-8)
+    assert force_rate_gain(ctl.magnet, 30.0, 0.013) == pytest.approx(30.0 / 0.013)
+
+
+def _episodes(name, seeds, n_spans=45, **kw):
+    from baselines.scorecard import run_controller
+
+    return run_controller(name, {"n_spans": n_spans, **kw}, "german-low", seeds,
+                          progress=False, env_id="HyperloopEMS-v0")
+
+
+@pytest.mark.parametrize("name, seeds", [
+    ("cascade", [2075, 2124, 3000, 3001]),  # the uncapped PID lost 2075 and 2124
+    ("lqr-ems", [2001, 2013, 2019]),  # lost without the exact linearisation
+])
+def test_ems_controllers_finish_the_full_irregular_tube(name, seeds):
+    """Both EMS controllers carry the pod through the whole 45-span benchmark tube at the
+    baseline magnet on irregular guideways outside the scorecard's seeds; the guideways are
+    ones the controllers lost before their fixes (docs/EMS.md section 7)."""
+    eps = _episodes(name, seeds)
+    print({e.seed: (e.values["steps"], round(e.values["cost"])) for e in eps})
+    assert not any(e.values["terminated"] for e in eps)
+    assert all(e.values["steps"] == eps[0].values["steps"] > 5000 for e in eps)
+
+
+def test_lqr_ems_cost_falls_as_the_supply_grows():
+    """A larger V_max never makes lqr-ems worse (its voltage weight is on the normalised
+    action; docs/EMS.md section 7): 8 spans, seeds 2000-2002, 330 V -> 660 V -> 1.3 kV, each
+    step at least 2 % cheaper and no pod lost."""
+    costs = []
+    for v in (330.0, 660.0, 1320.0):
+        eps = _episodes("lqr-ems", [2000, 2001, 2002], n_spans=8, voltage_max=v)
+        assert not any(e.values["terminated"] for e in eps)
+        costs.append(float(np.mean([e.values["cost"] for e in eps])))
+    print("lqr-ems cost at 330 / 660 / 1320 V:", [round(c) for c in costs])
+    assert costs[1] < 0.98 * costs[0] and costs[2] < 0.98 * costs[1]
+
+
+def test_a_lost_pod_has_no_study_cost():
+    """At 100 V (2.2 x the holding voltage) the magnet is too weak: the study row counts the
+    terminations and has no summed cost (the scorecard's rule), only a cost per step."""
+    from baselines.ems_studies import magnet_sweep
+
+    rows = magnet_sweep(["cascade"], [{"voltage_max": 100.0}], [2000, 2001], {"n_spans": 8})
+    assert rows[0]["terminations"] == 2
+    assert np.isnan(rows[0]["cost"]) and rows[0]["cost_per_step"] > 0

@@ -102,3 +102,33 @@ def test_sb3_policy_file_plugs_in(tmp_path):
     assert np.isfinite(mean) and mean < 0
     _, summary = run_scorecard([str(path)], [1000], {"n_spans": 3}, None, progress=False)
     assert summary[str(path)]["terminations"] == 0
+
+
+def _episode(seed, cost, steps, terminated):
+    from baselines.scorecard import Episode
+
+    T, n = steps, 2
+    vals = episode_metrics(np.full((T, n), 1e-3), np.full((T, n), 1e4), np.zeros(T),
+                           np.full((T, 3), cost / (3 * T)), 1e-3, np.full(n, 1e4), 3e4,
+                           terminated, "magnet_contact" if terminated else None)
+    return Episode("x", "german-low", seed, vals)
+
+
+def test_terminated_episodes_are_not_averaged_as_complete():
+    """The termination rule (scorecard docstring): a summed cost over a set with a lost pod
+    is NaN, never a mean that the shorter episode makes cheaper; cost per step is given."""
+    from baselines.scorecard import aggregate, complete_mean, cost_per_step
+
+    full = [_episode(1, 3000.0, 1000, False), _episode(2, 4000.0, 1000, False)]
+    lost = [_episode(1, 3000.0, 1000, False), _episode(2, 500.0, 100, True)]  # cheap: cut short
+    a_full, a_lost = aggregate(full, ["x"])["x"], aggregate(lost, ["x"])["x"]
+    assert a_full["cost"] == pytest.approx(3500.0) and a_full["terminations"] == 0
+    assert a_full["cost_per_step"] == pytest.approx(3.5)
+    assert a_lost["terminations"] == 1
+    for m in ("cost", "cost_ci95", "cost_gap", "cost_acc", "cost_effort"):
+        assert np.isnan(a_lost[m]), m
+    # per step the lost episode is no cheaper than it was: 5.0 per step vs 3.0
+    assert a_lost["cost_per_step"] == pytest.approx(4.0)
+    np.testing.assert_allclose(cost_per_step(lost), [3.0, 5.0])
+    assert np.isnan(complete_mean(lost, "cost"))
+    assert complete_mean(lost, "airgap_rms_mm") == pytest.approx(1.0)  # not a sum: kept
