@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import time
 from pathlib import Path
@@ -56,7 +57,9 @@ def main() -> None:
     args = ap.parse_args()
     env = {"n_spans": args.spans}
     cache = Path(args.cache)
-    done = json.loads(cache.read_text()) if cache.exists() else {}
+    # a cost that is not defined (a lost pod) is stored as null: read back as NaN
+    done = json.loads(cache.read_text(), object_hook=lambda d: {
+        k: math.nan if v is None else v for k, v in d.items()}) if cache.exists() else {}
     want = {"seeds": args.seeds, "spans": args.spans}
     if done.get("config") != want:
         done = {"config": want, "ideal": {}, "voltage": [], "inductance": []}
@@ -124,16 +127,22 @@ def plot(path: Path, done: dict) -> None:
             rows = sorted((r for r in done[study] if r["controller"] == name),
                           key=lambda r: r[key])
             ok = [r for r in rows if not r["terminations"]]  # a shortened episode costs less
-            ax.semilogx([r[key] for r in ok], [r["cost_over_ideal"] for r in ok], "o-",
-                        label=f"{name} / {IDEAL[name]} (ideal)")
+            line, = ax.semilogx([r[key] for r in ok], [r["cost_over_ideal"] for r in ok], "o-",
+                                label=f"{name} / {IDEAL[name]} (ideal)")
             for r in rows:
                 if r["terminations"]:
                     ax.axvline(r[key], color="r", lw=0.8, alpha=0.5)
+                    ax.annotate(f"{name}: {r['terminations']}/{len(done['config']['seeds'])} "
+                                "lost", (r[key], 0.98), xycoords=("data", "axes fraction"),
+                                xytext=(-2 - 9 * CONTROLLERS.index(name), 0),
+                                textcoords="offset points", rotation=90, ha="right",
+                                va="top", fontsize=7, color=line.get_color())
         if study == "voltage":
             ax.axvline(EM.voltage_max, color="k", lw=0.8, ls=":")
         else:
             ax.axvline(EM.nominal_inductance, color="k", lw=0.8, ls=":")
         ax.axhline(1.0, color="k", lw=0.8)
+        ax.set_xmargin(0.12)  # room for the labels of lost pods at the ends
         ax.set_xlabel(lab)
         ax.grid(alpha=0.3, which="both")
     axes[0].set_ylabel("episode cost / ideal-actuator cost")
