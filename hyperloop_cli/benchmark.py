@@ -108,7 +108,8 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
               f"{args.spans} spans at {args.speed:g} m/s\n")
         print(format_table(summary))
         print("\nirregular rows: mean ± 95 % CI half-width over seeds; cost = sum of -reward over"
-              " the episode")
+              " the episode; a row with a lost pod (term. > 0) has no summed cost (nan: a "
+              "shorter episode sums fewer steps), compare it by cost/step")
         if bound:
             print("non-causal references (not controllers): bound = optimum of the same cost "
                   "knowing the whole guideway, no force limits; bound-replay = its law run in "
