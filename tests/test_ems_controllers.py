@@ -202,13 +202,17 @@ def test_lqr_ems_exact_linearisation_of_the_magnet():
     from baselines.lqr_ems import force_rate_gain
     from hyperloop_env.electromagnet import ElectromagnetParams, flux_linkage, force
 
-    ctl = make_controller("lqr-ems", HyperloopEMSEnv(action_mode="voltage", **SHORT))
+    env = HyperloopEMSEnv(action_mode="voltage", **SHORT)
+    ctl = make_controller("lqr-ems", env)
+    f0, i0 = env.config.static_forces, env.config.nominal_currents
+    ks, ki = 2.0 * f0 / 0.01, 2.0 * f0 / i0
     rng = np.random.default_rng(0)
     e = rng.uniform(-6e-3, 6e-3, (3, ctl.n))
     i = rng.uniform(5.0, 55.0, (3, ctl.n))
     di = ctl.linear_current(e, i)
     f = force(ctl.magnet, i, 0.01 + e)
-    np.testing.assert_allclose(ctl._ki * di - ctl._ks * e, f - ctl._f0, rtol=1e-12, atol=1e-8)
+    np.testing.assert_allclose(ki * di - ks * e, f - f0, rtol=1e-12, atol=1e-8)
+    np.testing.assert_allclose(ctl.linear_current(np.zeros(ctl.n), i0), 0.0, atol=1e-12)
     for em in (ctl.magnet, ElectromagnetParams(leakage_inductance=0.05)):
         g, cur, h = 0.013, 30.0, 1e-4
         lam = flux_linkage(em, cur, g)
