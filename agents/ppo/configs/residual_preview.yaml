@@ -11,7 +11,7 @@ algo: PPO
 policy: BogieSharedPolicy
 seed: 0
 n_envs: 16
-total_timesteps: 2400000   # decisions = 24 M env steps
+total_timesteps: 2000000   # decisions = 20 M env steps
 env:
   n_spans: 12            # 1,467 env steps per episode; the scorecard runs the full 45 spans
   action_mode: direct    # the base controller commands whole forces
@@ -27,20 +27,21 @@ vecnormalize:
   clip_obs: 10.0
   gamma: 0.95
 algo_kwargs:
-  n_steps: 256
-  batch_size: 1024
+  n_steps: 512          # 8,192 decisions per update: a residual's effect is small
+  batch_size: 2048       # against the guideway's, so large batches
   n_epochs: 5
-  learning_rate: {linear: 0.0003}   # decays linearly to 0 over the run
+  learning_rate: 0.00005 # small steps: faster rates drifted off the base (see README)
   gamma: 0.95            # per decision: a 0.2 s horizon
   gae_lambda: 0.9
-  clip_range: 0.2
+  clip_range: 0.1
+  target_kl: 0.01        # stop an update's epochs early past this KL
   ent_coef: 0.0
   max_grad_norm: 0.5
   policy_kwargs:
     actor_hidden: [64, 64]
     critic_hidden: [256, 256]
-    log_std_init: -1.0
+    log_std_init: -1.5
 eval:
   seeds: [2000, 2001, 2002, 2003]
-  freq: 50000
-checkpoint_freq: 100000
+  freq: 40000
+checkpoint_freq: 40000
