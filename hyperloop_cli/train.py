@@ -15,6 +15,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     if args.ship_only and not args.ship:
         raise ValueError("--ship-only is invalid without --ship ZIP: allowed is --ship-only "
                          "--ship agents/policies/NAME.zip")
+    given = args.config  # as the user wrote it: the card's command stays machine-independent
     args.config = str(resolve_config(args.config))
     cfg = load_config(args.config, {"total_timesteps": args.total_timesteps, "seed": args.seed})
     writable_dir(args.run_dir, "--run-dir")
@@ -24,7 +25,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         final = train(cfg, args.run_dir, resume=args.resume, progress=not args.no_progress)
         print(f"final model: {final}")
     if args.ship:
-        cmd = (f"hyperloop train --config {args.config} --run-dir {args.run_dir}"
+        cmd = (f"hyperloop train --config {given} --run-dir {args.run_dir}"
                + (f" --total-timesteps {args.total_timesteps}" if args.total_timesteps else "")
                + (f" --seed {args.seed}" if args.seed is not None else "")
                + f" --ship {args.ship} --ship-checkpoint {args.ship_checkpoint}")

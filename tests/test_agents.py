@@ -122,10 +122,15 @@ def test_short_training_lowers_evaluation_cost(tmp_path):
 
 
 @pytest.mark.slow
-def test_residual_on_lqr_preview_learns_below_its_base(tmp_path):
-    """The shipped configuration (PPO residual on lqr-preview, decisions at 100 Hz) on 4-span
-    tubes: after 40k decisions (400k env steps) the evaluation cost is below the base
-    controller's on the same evaluation guideways (a zero residual is the base exactly)."""
+def test_residual_on_lqr_preview_trains_within_a_trust_region_of_its_base(tmp_path):
+    """The shipped configuration (PPO residual on lqr-preview, decisions at 100 Hz, lr 5e-5,
+    clip 0.1, target KL 0.01) on 4-span tubes: over 40k decisions (400k env steps) every
+    evaluation stays within 0.1 % of the base controller's cost on the same guideways (a zero
+    residual is the base exactly). The margin is what the conservative settings are for:
+    with lr 3e-4 and clip 0.2 the 12-span run drifted to +0.28 % above its base by 600k
+    decisions. On 2026-12-15 the evaluations were 1506.8, 1506.8, 1506.7, 1506.9 against the
+    base's 1507.0: the residual neither gains nor loses measurably (README, *Training an
+    agent*)."""
     from baselines.scorecard import run_controller
 
     cfg = load_config(Path(__file__).parents[1] / "agents/ppo/configs/residual_preview.yaml",
@@ -140,7 +145,8 @@ def test_residual_on_lqr_preview_learns_below_its_base(tmp_path):
         "lqr-preview", {"n_spans": 4}, "german-low", cfg["eval"]["seeds"], progress=False)])
     print(f"base {base:.1f}; evaluation cost by decision:",
           dict(zip(ev["timesteps"].tolist(), cost.round(1).tolist(), strict=True)))
-    assert cost[-1] < base
+    assert len(cost) == 4
+    assert np.all(np.abs(cost / base - 1.0) < 1e-3)
 
 
 def test_curve_command_regenerates_the_training_curve_from_the_card(tmp_path):

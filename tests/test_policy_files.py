@@ -116,14 +116,17 @@ def test_shipped_policy_acts_as_the_pickled_original(name):
         mean, var, clip, eps = z["mean"], z["var"], float(z["clip_obs"]), float(z["epsilon"])
     residual = card.get("residual")
     base = None if residual is None else make_controller(residual["base"], env)
+    hold = 1 if residual is None else residual.get("hold", 1)
     obs, _ = env.reset(seed=[7, 8])
-    for _ in range(40):
+    for k in range(40):
         a_safe, _ = safe.predict(obs)
         z = np.clip((obs - mean) / np.sqrt(var + eps), -clip, clip).astype(np.float32)
-        a_ref, _ = model.predict(z, deterministic=True)
+        if k % hold == 0:  # a residual policy decides every hold steps and holds in between
+            a_pol, _ = model.predict(z, deterministic=True)
+        a_ref = a_pol
         if base is not None:
             a_base, _ = base.predict(obs)
-            a_ref = np.clip(a_base + np.float32(residual["scale"]) * a_ref, -1, 1)
+            a_ref = np.clip(a_base + np.float32(residual["scale"]) * a_pol, -1, 1)
             base.applied(a_ref)
         np.testing.assert_array_equal(a_safe, a_ref)
         obs, *_ = env.step(a_safe)

@@ -105,6 +105,9 @@ def _draw(run: dict, seeds: list[int], main: tuple[np.ndarray, np.ndarray],
 
     env, residual = run["env"], run.get("residual")
     base = residual["base"] if residual else None
+    hold = int(residual.get("hold", 1)) if residual else 1
+    unit = "steps" if hold == 1 else "decisions"
+    xlabel = "training steps" if hold == 1 else f"training decisions ({hold} env steps each)"
     levels = reference_levels(env, seeds, ("pid", "pid-retuned", "lqr")
                               + ((base,) if base and base not in ("pid", "pid-retuned", "lqr")
                                  else ()))
@@ -125,8 +128,8 @@ def _draw(run: dict, seeds: list[int], main: tuple[np.ndarray, np.ndarray],
     if mark_steps is not None:
         for a in axes[0]:
             a.axvline(mark_steps, color="tab:red", lw=0.8, ls="--",
-                      label=f"shipped checkpoint ({mark_steps / 1e6:.1f} M steps)")
-    ax.set_xlabel("training steps")
+                      label=f"shipped checkpoint ({mark_steps / 1e6:.2f} M {unit})")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel("episode cost (sum of -reward)")
     ax.set_title(f"Evaluation cost during training (evaluation seeds {seeds[0]}-{seeds[-1]}, "
                  f"{env.get('n_spans', 45)} spans)", fontsize=10)
@@ -134,7 +137,7 @@ def _draw(run: dict, seeds: list[int], main: tuple[np.ndarray, np.ndarray],
         rel = 100.0 * (np.asarray(cost) / levels[base] - 1.0)
         axes[0, 1].plot(steps, rel, "o-", ms=3, color="tab:blue")
         axes[0, 1].axhline(0.0, color="k", lw=0.8, label=f"{base} (zero residual)")
-        axes[0, 1].set_xlabel("training steps")
+        axes[0, 1].set_xlabel(xlabel)
         axes[0, 1].set_ylabel(f"cost relative to {base} [%]")
         axes[0, 1].set_title("The residual's gain over its base controller", fontsize=10)
     for a in axes[0]:
