@@ -104,25 +104,14 @@ def test_shipped_policy_runs_through_evaluate_policy():
     "start): the same 200k-step run gives 2826.3 at 40k and 2853.1 at 200k steps (it fell "
     "3673.6 -> 3631.0 on the earlier defaults, as on branch 'harden'); strict, so it is "
     "reported the day it passes again"))
-def test_short_training_lowers_evaluation_cost(tmp_path):
+def test_short_training_lowers_evaluation_cost(short_training):
     """PPO residual on 4-span tubes: evaluation cost after 200k steps < at the first eval."""
-    cfg = load_config(Path(__file__).parents[1] / "agents/ppo/configs/residual_shared.yaml",
-                      {"total_timesteps": 200_000})
-    cfg["env"] = {**cfg["env"], "n_spans": 4}
-    cfg["eval"] = {"seeds": [2000, 2001, 2002, 2003], "freq": 40_000}
-    run = tmp_path / "run"
-    train(cfg, run, progress=False)
-    ev = np.load(run / "eval" / "evaluations.npz")
-    cost = -ev["results"].mean(axis=1)
-    print(
-        "evaluation cost by step:",
-        dict(zip(ev["timesteps"].tolist(), cost.round(1).tolist(), strict=True)),
-    )
+    cost = short_training("residual_shared", 200_000, 40_000)
     assert cost[-1] < cost[0]
 
 
 @pytest.mark.slow
-def test_residual_on_lqr_preview_trains_within_a_trust_region_of_its_base(tmp_path):
+def test_residual_on_lqr_preview_trains_within_a_trust_region_of_its_base(short_training):
     """The shipped configuration (PPO residual on lqr-preview, decisions at 100 Hz, lr 5e-5,
     clip 0.1, target KL 0.01) on 4-span tubes: over 40k decisions (400k env steps) every
     evaluation stays within 0.1 % of the base controller's cost on the same guideways (a zero
@@ -133,18 +122,10 @@ def test_residual_on_lqr_preview_trains_within_a_trust_region_of_its_base(tmp_pa
     agent*)."""
     from baselines.scorecard import run_controller
 
-    cfg = load_config(Path(__file__).parents[1] / "agents/ppo/configs/residual_preview.yaml",
-                      {"total_timesteps": 40_000})
-    cfg["env"] = {**cfg["env"], "n_spans": 4}
-    cfg["eval"] = {"seeds": [2000, 2001, 2002, 2003], "freq": 10_000}
-    run = tmp_path / "run"
-    train(cfg, run, progress=False)
-    ev = np.load(run / "eval" / "evaluations.npz")
-    cost = -ev["results"].mean(axis=1)
+    cost = short_training("residual_preview", 40_000, 10_000)
     base = np.mean([e.values["cost"] for e in run_controller(
-        "lqr-preview", {"n_spans": 4}, "german-low", cfg["eval"]["seeds"], progress=False)])
-    print(f"base {base:.1f}; evaluation cost by decision:",
-          dict(zip(ev["timesteps"].tolist(), cost.round(1).tolist(), strict=True)))
+        "lqr-preview", {"n_spans": 4}, "german-low", [2000, 2001, 2002, 2003], progress=False)])
+    print(f"base {base:.1f}")
     assert len(cost) == 4
     assert np.all(np.abs(cost / base - 1.0) < 1e-3)
 
