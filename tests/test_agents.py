@@ -147,3 +147,20 @@ def test_curve_command_regenerates_the_training_curve_from_the_card(tmp_path):
     base = (card.get("residual") or {}).get("base")
     assert data["residual_base"] == base and (base is None or lv[base] < lv["lqr"])
     assert out.stat().st_size > 10_000
+
+
+def test_best_checkpoint_survives_a_torn_evaluation_history(tmp_path):
+    """SB3 rewrites eval/evaluations.npz in place; torn by a kill, the choice of the best
+    checkpoint falls back to the history saved atomically with the newest checkpoint."""
+    from agents.common.train import best_checkpoint
+
+    run = tmp_path / "run"
+    train(load_config(tiny_config(tmp_path, 256)), run, progress=False)
+    intact = best_checkpoint(run)
+    hist = run / "eval" / "evaluations.npz"
+    hist.write_bytes(hist.read_bytes()[:40])
+    for _ in range(2):  # torn, then missing
+        torn = best_checkpoint(run)
+        assert torn[:3] == intact[:3]  # same model, statistics and step
+        assert torn[3] == pytest.approx(intact[3], rel=1e-6)  # float32 vs float64 mean
+        hist.unlink(missing_ok=True)

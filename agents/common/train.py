@@ -325,15 +325,33 @@ def train(cfg: dict[str, Any], run_dir: str | Path, resume: bool = False,
     return final
 
 
+def _evaluation_costs(run: Path) -> dict[int, float]:
+    """Mean evaluation cost by step: SB3's history, else the newest checkpoint's copy."""
+    sources = [run / "eval" / "evaluations.npz"]
+    ck = latest_checkpoint(run, log=lambda _s: None) if (run / "checkpoints").is_dir() else None
+    if ck is not None:
+        sources.append(checkpoint_files(run, ck[2])["evaluations"])
+    for src in sources:
+        try:
+            with np.load(src) as d:
+                return {int(t): float(-np.mean(r))
+                        for t, r in zip(d["timesteps"], d["results"], strict=True)}
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+            continue
+    raise ValueError(f"run_dir={str(run)!r} is invalid: no readable evaluation history "
+                     f"({', '.join(str(s) for s in sources)})")
+
+
 def best_checkpoint(run_dir: str | Path) -> tuple[Path, Path, int, float]:
     """The checkpoint (with its normalisation statistics) of lowest evaluation cost.
 
     Only steps with both a checkpoint pair and an evaluation on the fixed evaluation seeds
-    count; the benchmark's held-out seeds play no part in the choice.
+    count; the benchmark's held-out seeds play no part in the choice. The history is SB3's
+    ``eval/evaluations.npz``; SB3 writes it in place, so if a kill left it unreadable, the
+    copy saved atomically with the newest complete checkpoint is used instead.
     """
     run = Path(run_dir)
-    d = np.load(run / "eval" / "evaluations.npz")
-    cost = {int(t): float(-r.mean()) for t, r in zip(d["timesteps"], d["results"], strict=True)}
+    cost = _evaluation_costs(run)
     best = None
     for p in (run / "checkpoints").glob("model_*_steps.zip"):
         m = re.match(r"model_(\d+)_steps\.zip", p.name)
