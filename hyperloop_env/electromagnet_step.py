@@ -4,37 +4,68 @@ The coupled simulator computes the forces for :math:`t + \Delta t` from the stat
 :math:`t` and then advances the pod and the tube with them (:mod:`hyperloop_env.timestep`,
 thesis fig. 2.5). The magnet's electrical state slots into that order:
 
-1. From the mechanical state at :math:`t_k` predict the gap at :math:`t_{k+1}`,
-   :math:`g^* = g_k + \Delta t\,\dot g_k + \tfrac12 \Delta t^2 \ddot g_k`
-   (:func:`predict_gap`; the Taylor predictor of the Newmark state, local error
-   :math:`O(\Delta t^3)`).
-2. Advance the flux linkage over :math:`(t_k, t_{k+1}]` with the coil voltage held
-   (:func:`coil_step`, or :func:`current_loop_step` with the inner PI loop), the gap
-   moving linearly from :math:`g_k` to :math:`g^*`.
+1. From the mechanical state at :math:`t_k` predict the gap at :math:`t_{k+1}`, :math:`g^*`
+   (the rig: :func:`predict_gap`, the Taylor predictor of the Newmark state; the env:
+   :func:`hyperloop_env.timestep.predict_gap_errors`, which also takes the guideway surface
+   at :math:`t_{k+1}`; local error :math:`O(\Delta t^3)` for both).
+2. Advance the flux linkage over :math:`(t_k, t_{k+1}]` with the command held
+   (:func:`coil_advance` in ``n_sub`` substeps; :func:`coil_step`, :func:`current_loop_step`
+   are its one-substep forms), the coil's resistive term at the step's mean gap
+   :math:`\bar g = (g_k + g^*)/2`.
 3. The force for the Newmark step is :math:`F_{k+1} = F(\lambda_{k+1}, g^*)`; the current
    reported after the mechanical step is :math:`\lambda_{k+1} / L(g_{k+1})` with the gap
    the mechanics actually reached.
 
-Scheme: trapezoidal rule on the flux linkage
---------------------------------------------
+Scheme: trapezoidal rule on the flux linkage, the gap at its step mean
+----------------------------------------------------------------------
 :math:`\dot\lambda = u - R\,\lambda / L(g)` is integrated with the trapezoidal rule, the
-gap at each end taken from the mechanical side:
+gap in the resistive term held at its mean over the step (each substep of length h):
 
 .. math::
 
-    \lambda_{k+1}\Bigl(1 + \frac{hR}{2L(g_{k+1})}\Bigr)
-    = \lambda_k\Bigl(1 - \frac{hR}{2L(g_k)}\Bigr) + h\,u_k .
+    \lambda_{j+1}\Bigl(1 + \frac{hR}{2L(\bar g)}\Bigr)
+    = \lambda_j\Bigl(1 - \frac{hR}{2L(\bar g)}\Bigr) + h\,u_j .
 
-Why this scheme. It is the electrical twin of the average-acceleration Newmark rule
-(both are the trapezoidal rule): second order, A-stable (so a small L at a large gap
-cannot make it blow up), linear in :math:`\lambda_{k+1}` so it is solved in closed form
-without iteration, and it keeps the energy balance of the coil to second order. The flux
-linkage, not the current, is the state because it is continuous when the gap moves, and
-because the force at fixed flux does not depend on the gap (without leakage,
-:math:`F = \lambda^2/(\mu_0 N^2 A)`), so the gap prediction of step 1 enters only
-through the resistive term :math:`R\,i` (about 14 % of the voltage range at the baseline).
-An exact exponential integrator was not chosen: it is exact only for a fixed gap and would
-lose that exactness, and its order advantage, as soon as the gap moves.
+Second order: against the trapezoid with :math:`L(g)` at each end the local difference is
+:math:`\tfrac{hR}{4c}\,\Delta g\,\Delta\lambda = O(h^3)` (without leakage
+:math:`1/L = g/c`, :math:`c = \mu_0 N^2 A/2`). A-stable (a small L at a large gap cannot
+make it blow up), linear in :math:`\lambda_{j+1}`, so solved in closed form.
+
+Why the mean gap: it books the magnet's work exactly as the Newmark step does. The
+average-acceleration rule pays the mechanics :math:`-\tfrac12(F_k + F_{k+1})(g_{k+1} - g_k)`
+(the trapezoid of the end forces). Multiplying the flux update by the mean current
+:math:`\bar\imath = (\lambda_j + \lambda_{j+1})/(2L(\bar g))` gives exactly
+:math:`u_j \bar\imath h = R\bar\imath^2 h + W(\lambda_{j+1}, \bar g) - W(\lambda_j, \bar g)`,
+:math:`W = \lambda^2/(2L)`: energy drawn = loss + change of magnetic energy at the fixed
+mean gap. Without leakage :math:`W` is linear in g at fixed flux,
+:math:`\partial W/\partial g = F`, so moving the gap from :math:`g_k` to :math:`\bar g` at
+the start (flux :math:`\lambda_k`) and from :math:`\bar g` to :math:`g_{k+1}` at the end
+costs exactly the Newmark trapezoid. Over a run, with ``energy`` and ``loss`` summed as
+:func:`coil_advance` returns them,
+
+.. math::
+
+    E_{in} - E_{R} - \Delta W + \sum_k \tfrac12 (F_k + F_{k+1})(g_{k+1} - g_k)
+    = -\sum_k \tfrac12 (F_{k+1} - F_k)(g_{k+1} - g^*_{k+1})
+
+to rounding: the residual of the energy balance is the force change times the error of the
+gap prediction, third order in dt (:func:`hyperloop_env.ems_rig.energy_balance`,
+``docs/EMS.md`` section 3). With the gap moving linearly inside the step instead (the first
+version), the coil booked the work of its within-step force history, which the Newmark
+step does not see: a second-order residual, 0.2 % of the input with the cascade's current
+loop at dt = 1 ms. With leakage (:math:`L_\sigma > 0`) W is not linear in g and the
+identity holds to second order only.
+
+The current the electronics measure (the PI loop's input, the chopper's limits) is taken
+at the gap moving linearly from :math:`g_k` to :math:`g^*` across the substeps.
+
+The flux linkage, not the current, is the state because it is continuous when the gap
+moves, and because the force at fixed flux does not depend on the gap (without leakage,
+:math:`F = \lambda^2/(\mu_0 N^2 A)`), so the gap prediction of step 1 enters the force
+only through the resistive term :math:`R\,i` (about 14 % of the voltage range at the
+baseline) and, in the current modes, through the current the PI loop measures. An exact
+exponential integrator was not chosen: it is exact only for a fixed gap and would lose
+that exactness, and its order advantage, as soon as the gap moves.
 
 Voltage, chopper and current limit
 ----------------------------------
@@ -227,11 +258,11 @@ def current_loop_bandwidth_hz(params: ElectromagnetParams, gains: CurrentLoopGai
 
 
 @njit(**_NJIT)
-def _trapezoid(op, flux, q_a, q_b, inv_l_b, voltage):
-    """The trapezoidal coil step on numbers: ``q = R h / (2 L)`` at both ends, 1/L at the end.
+def _trapezoid(op, flux, q, damp, inv_l_b, voltage):
+    """The trapezoidal coil step on numbers: ``q = R h / (2 L(g_m))``, ``damp = 1 / (1 + q)``.
 
-    Returns ``(flux, applied)``: see :func:`coil_step`. Only multiplications depend on
-    ``flux``; the divisions (``1 / (1 + q_b)``, ``1 / L``) depend on the gap alone.
+    ``inv_l_b`` is 1/L at the step's end gap, for the chopper's current limits. Returns
+    ``(flux, applied)``: see :func:`coil_step`. Only multiplications depend on ``flux``.
     """
     vmax = op.voltage_max
     u = voltage
@@ -240,12 +271,12 @@ def _trapezoid(op, flux, q_a, q_b, inv_l_b, voltage):
     elif u < -vmax:
         u = -vmax
     h = op.dt
-    carry = flux * (1.0 - q_a)
-    new = (carry + h * u) * (1.0 / (1.0 + q_b))
+    carry = flux * (1.0 - q)
+    new = (carry + h * u) * damp
     applied = u
     if new < 0.0 or new * inv_l_b > op.current_max:
         new = 0.0 if new < 0.0 else op.current_max / inv_l_b
-        applied = (new * (1.0 + q_b) - carry) / h
+        applied = (new * (1.0 + q) - carry) / h
     return new, applied
 
 
@@ -289,13 +320,16 @@ def coil_force(op, state, gap):
 def coil_step(op, state, gap, gap_next, voltage):
     """One trapezoidal step of the coil with the voltage held; returns ``(state, applied)``.
 
+    :func:`coil_advance` with one substep, in voltage mode.
+
     Parameters
     ----------
     op : CoilOperator
     state : CoilState
         At the start of the step.
     gap, gap_next : float
-        Gap [m] at the start and at the end of the step (the end from :func:`predict_gap`).
+        Gap [m] at the start and at the end of the step; the resistive term takes their
+        mean (module docstring).
     voltage : float
         Commanded step-average coil voltage [V]; clipped to +-V_max.
 
@@ -305,38 +339,37 @@ def coil_step(op, state, gap, gap_next, voltage):
         Flux linkage at the end of the step (integral unchanged).
     applied : float
         The step-average voltage the coil actually saw [V]: the clipped command, or less
-        where the chopper's current limits (0 <= i <= i_max) cut in.
+        where the chopper's current limits (0 <= i <= i_max at ``gap_next``) cut in.
     """
-    hr2 = 0.5 * op.dt * op.resistance
-    inv_l1 = _inverse_inductance(op.inductance_coefficient, op.leakage, gap_next)
-    inv_l0 = _inverse_inductance(op.inductance_coefficient, op.leakage, gap)
-    flux, applied = _trapezoid(op, state.flux, hr2 * inv_l0, hr2 * inv_l1, inv_l1, voltage)
-    return CoilState(flux, state.integral), applied
+    st, u, _, _, _ = coil_advance(op, CurrentLoopGains(0.0, 0.0), state, gap, gap_next,
+                                  voltage, 1, False)
+    return st, u
 
 
 @njit(**_NJIT)
 def current_loop_step(op, gains, state, gap, gap_next, current_ref):
     """One step of the inner PI current loop and the coil; returns ``(state, applied, saturated)``.
 
-    The current is measured at the start of the step, ``e = i_ref - lambda / L(g)``; the
-    integral advances ``I += h e`` and ``u = kp e + ki I`` is clipped to +-V_max, except
-    that while the output is saturated and ``e`` would drive it further, ``I`` holds
-    (conditional integration, the anti-windup). Then :func:`coil_step` with ``u``.
+    :func:`coil_advance` with one substep, in current mode: the current is measured at the
+    start of the step, ``e = i_ref - lambda / L(g)``; the integral advances ``I += h e`` and
+    ``u = kp e + ki I`` is clipped to +-V_max, except that while the output is saturated and
+    ``e`` would drive it further, ``I`` holds (conditional integration, the anti-windup).
     ``saturated`` is True when the command hit the voltage limit.
     """
-    e = current_ref - coil_current(op, state, gap)
-    u, integral, saturated = _pi_command(op, gains, state.integral, e)
-    new, applied = coil_step(op, CoilState(state.flux, integral), gap, gap_next, u)
-    return new, applied, saturated
+    st, u, _, _, sat = coil_advance(op, gains, state, gap, gap_next, current_ref, 1, True)
+    return st, u, sat > 0.0
 
 
 @njit(**_NJIT)
 def coil_advance(op, gains, state, gap, gap_next, command, n_sub, current_mode):
-    """Advance the coil over one mechanical step in ``n_sub`` electrical steps of ``op.dt``.
+    r"""Advance the coil over one mechanical step in ``n_sub`` electrical steps of ``op.dt``.
 
-    The gap moves linearly from ``gap`` to ``gap_next`` across the substeps. ``command`` is
-    the coil voltage [V] (``current_mode`` False) or the current reference [A] of the PI
-    loop (True).
+    The coil's resistive term, and with it the power and loss sums, take the gap at its
+    mean over the step, :math:`\bar g = (g_k + g_{k+1})/2` (module docstring: this books
+    the magnet's work exactly as the Newmark step does). The current the electronics
+    measure, for the PI loop and the chopper's limits, is taken at the gap moving linearly
+    from ``gap`` to ``gap_next`` across the substeps. ``command`` is the coil voltage [V]
+    (``current_mode`` False) or the current reference [A] of the PI loop (True).
 
     Returns
     -------
@@ -344,9 +377,10 @@ def coil_advance(op, gains, state, gap, gap_next, command, n_sub, current_mode):
     voltage : float
         Mean applied coil voltage over the step [V].
     energy : float
-        Electrical energy drawn [J], the trapezoidal sum of ``u i h``.
+        Electrical energy drawn [J], the sum of ``u h (i_a + i_b)/2`` over the substeps.
     loss : float
-        Resistive loss [J], the trapezoidal sum of ``R i^2 h``.
+        Resistive loss [J], the sum of ``R h ((i_a + i_b)/2)^2``, the dissipation the
+        trapezoidal rule books (both with ``i = lambda / L(g_bar)``).
     at_limit : float
         Fraction of the substeps whose voltage command hit +-V_max [-].
     """
@@ -355,27 +389,27 @@ def coil_advance(op, gains, state, gap, gap_next, command, n_sub, current_mode):
     loss = 0.0
     n_sat = 0
     c, leak, h = op.inductance_coefficient, op.leakage, op.dt
-    hr2 = 0.5 * h * op.resistance
+    inv_lm = _inverse_inductance(c, leak, 0.5 * (gap + gap_next))
+    q = 0.5 * h * op.resistance * inv_lm
+    damp = 1.0 / (1.0 + q)
+    half_loss = 0.25 * op.resistance * h * inv_lm * inv_lm  # R h (inv_lm / 2)^2
     flux, integral = state.flux, state.integral
-    inv_l = _inverse_inductance(c, leak, gap + (gap_next - gap) * (0 / n_sub))
-    q_a = hr2 * inv_l
-    i_a = flux * inv_l
-    for j in range(n_sub):  # 1/L, R h / 2L and i at each substep end, computed once
+    i_meas = flux * _inverse_inductance(c, leak, gap)
+    for j in range(n_sub):
         inv_l = _inverse_inductance(c, leak, gap + (gap_next - gap) * ((j + 1) / n_sub))
-        q_b = hr2 * inv_l
         if current_mode:
-            cmd, integral, sat = _pi_command(op, gains, integral, command - i_a)
+            cmd, integral, sat = _pi_command(op, gains, integral, command - i_meas)
         else:
             cmd = command
             sat = command >= op.voltage_max or command <= -op.voltage_max
         if sat:
             n_sat += 1
-        flux, u = _trapezoid(op, flux, q_a, q_b, inv_l, cmd)
-        i_b = flux * inv_l
+        new, u = _trapezoid(op, flux, q, damp, inv_l, cmd)
+        s2 = flux + new  # 2 lambda_bar
         u_sum += u
-        energy += u * h * 0.5 * (i_a + i_b)
-        loss += op.resistance * h * 0.5 * (i_a * i_a + i_b * i_b)
-        q_a, i_a = q_b, i_b
+        energy += u * h * 0.5 * inv_lm * s2
+        loss += half_loss * s2 * s2
+        flux = new
+        i_meas = flux * inv_l
     state = CoilState(flux, integral)
     return state, u_sum / n_sub, energy, loss, n_sat / n_sub
-

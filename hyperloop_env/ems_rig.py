@@ -63,6 +63,9 @@ class RigResult:
     force : ndarray, shape (K,)
         The Newmark magnet force at ``t_k`` [N] (row ``k + 1`` is the force the step from
         ``t_k`` used); row 0 is the force of the initial state.
+    gap_predicted : ndarray, shape (K,)
+        Row ``k + 1``: the gap :math:`g^*` predicted for ``t_{k+1}`` that the coil step from
+        ``t_k`` took (row 0: the initial gap) [m].
     energy_in, loss : ndarray, shape (K - 1,)
         Electrical energy drawn and resistive loss in each step [J].
     at_limit : ndarray, shape (K - 1,)
@@ -78,6 +81,7 @@ class RigResult:
     flux: np.ndarray
     current: np.ndarray
     force: np.ndarray
+    gap_predicted: np.ndarray
     energy_in: np.ndarray
     loss: np.ndarray
     at_limit: np.ndarray
@@ -134,9 +138,9 @@ def run_rig(magnet: ElectromagnetParams, mass: float, stiffness: float, damping:
     f_mag = coil_force(op, state, gap)
     acc = (f0 - f_mag - damping * v - stiffness * z) / mass
     k_rows = n_steps + 1
-    out = {name: np.zeros(k_rows) for name in ("gap", "rate", "flux", "current", "force")}
+    out = {name: np.zeros(k_rows) for name in ("gap", "rate", "flux", "current", "force", "pred")}
     e_in, e_loss, lim = np.zeros(n_steps), np.zeros(n_steps), np.zeros(n_steps)
-    out["gap"][0], out["flux"][0], out["force"][0] = gap, flux, f_mag
+    out["gap"][0], out["flux"][0], out["force"][0], out["pred"][0] = gap, flux, f_mag, gap
     out["current"][0] = coil_current(op, state, gap)
     for k in range(n_steps):
         g = g0 + z
@@ -154,6 +158,7 @@ def run_rig(magnet: ElectromagnetParams, mass: float, stiffness: float, damping:
         g = g0 + z
         out["gap"][k + 1], out["rate"][k + 1] = g, v
         out["flux"][k + 1], out["force"][k + 1] = state.flux, f_mag
+        out["pred"][k + 1] = g_pred
         out["current"][k + 1] = coil_current(op, state, g)
         if not (np.isfinite(z) and g > 0):
             k_rows = k + 1  # keep the last sane row
@@ -164,7 +169,7 @@ def run_rig(magnet: ElectromagnetParams, mass: float, stiffness: float, damping:
     n = k_rows - 1
     return RigResult(np.arange(k_rows) * dt, out["gap"][:k_rows], out["rate"][:k_rows],
                      out["flux"][:k_rows], out["current"][:k_rows], out["force"][:k_rows],
-                     e_in[:n], e_loss[:n], lim[:n], magnet, status)
+                     out["pred"][:k_rows], e_in[:n], e_loss[:n], lim[:n], magnet, status)
 
 
 def log_growth_rate(t: np.ndarray, x: np.ndarray, lo: float, hi: float) -> float:
@@ -180,12 +185,15 @@ def log_growth_rate(t: np.ndarray, x: np.ndarray, lo: float, hi: float) -> float
 
 
 def energy_balance(res: RigResult) -> dict[str, float]:
-    """Energy terms of a run [J] and the residual of the balance.
+    r"""Energy terms of a run [J] and the residual of the balance.
 
     ``energy_in = loss + delta_magnetic + mechanical_work + residual``, with the mechanical
     work of the magnet force ``sum (F_k + F_{k+1}) / 2 * (-(g_{k+1} - g_k))`` (the work the
     average-acceleration Newmark rule books exactly) and the magnetic energy
-    ``lambda^2 / (2 L(g))`` at the ends.
+    ``lambda^2 / (2 L(g))`` at the ends. ``prediction`` is what the scheme leaves by
+    construction (``docs/EMS.md`` section 3): without leakage the residual equals
+    :math:`-\sum_k \tfrac12 (F_{k+1} - F_k)(g_{k+1} - g^*_{k+1})` to rounding, the force
+    change times the error of the gap prediction.
     """
     dg = np.diff(res.gap)
     work = float(np.sum(0.5 * (res.force[:-1] + res.force[1:]) * (-dg)))
@@ -196,6 +204,8 @@ def energy_balance(res: RigResult) -> dict[str, float]:
         "delta_magnetic": float(w[-1] - w[0]),
         "mechanical_work": work,
         "mechanical_work_abs": float(np.sum(np.abs(0.5 * (res.force[:-1] + res.force[1:]) * dg))),
+        "prediction": float(np.sum(-0.5 * np.diff(res.force) * (res.gap[1:]
+                                                                 - res.gap_predicted[1:]))),
     }
     terms["residual"] = (terms["energy_in"] - terms["loss"] - terms["delta_magnetic"]
                          - terms["mechanical_work"])

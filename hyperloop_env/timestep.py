@@ -34,8 +34,8 @@ from .operators import (
 )
 
 __all__ = ["NJIT_OPTIONS", "batch_step", "batch_step_one", "bogie_gaps", "coupled_step",
-           "interp_uniform", "moving_force_loop", "pid_update", "pod_step", "run_pid_loop",
-           "shape_at", "specialize", "tube_step"]
+           "interp_uniform", "moving_force_loop", "pid_update", "pod_step", "predict_gap_errors",
+           "run_pid_loop", "shape_at", "specialize", "tube_step"]
 
 
 @njit(**NJIT_OPTIONS)
@@ -456,6 +456,42 @@ def batch_step_one(
             w += wts[q] * u[b, dofs[q]]
         w_out[b, i] = w
         e_out[b, i] = z[b, i] - w - interp_uniform(op.profile_x0, op.profile_dx, profile, xg)
+
+
+@njit(**NJIT_OPTIONS)
+def predict_gap_errors(
+    op: BatchOperator, state: BatchState, b: int, w_prev: np.ndarray, e_out: np.ndarray
+) -> None:
+    r"""Gap errors [m] of pod ``b``'s bogies at ``t + dt``, predicted before its step (n,).
+
+    ``e = z - w - r`` (as :func:`batch_step_one` computes it after the step), each term
+    predicted by what is known at ``t``:
+
+    * the bogie: its Newmark state advanced with the acceleration held,
+      :math:`z^* = z + \Delta t\,\dot z + \tfrac12 \Delta t^2 \ddot z` (the
+      average-acceleration step with :math:`\ddot z_{k+1} = \ddot z_k`; local error
+      :math:`\tfrac14 \Delta t^2 (\ddot z_{k+1} - \ddot z_k)`);
+    * the tube's deflection under the moving bogie, smooth in time: extrapolated linearly,
+      :math:`w^* = 2 w_k - w_{k-1}`;
+    * the surface irregularity: exact, looked up at the bogies' positions at ``t + dt``
+      (the pod's speed is fixed). The profile is linear between grid points 0.1 m apart
+      (0.3 m per step at 300 m/s), so it is the term that must not be extrapolated.
+
+    ``w_prev`` (n,) holds :math:`w_{k-1}` and is overwritten with :math:`w_k`
+    (``state.tube_under_bogie[b]``); nothing else is changed.
+    """
+    step = op.step
+    offsets = step.pod.offsets
+    h = step.dt
+    hh = 0.5 * h * h
+    xc = step.x_start + step.speed * h * (state.steps[b] + 1)
+    profile = state.profiles[b]
+    for i in range(offsets.shape[0]):
+        w = state.tube_under_bogie[b, i]
+        z = state.z[b, i] + h * state.zd[b, i] + hh * state.zdd[b, i]
+        r = interp_uniform(op.profile_x0, op.profile_dx, profile, xc + offsets[i])
+        e_out[i] = z - (2.0 * w - w_prev[i]) - r
+        w_prev[i] = w
 
 
 @njit(**NJIT_OPTIONS)

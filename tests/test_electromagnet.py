@@ -165,16 +165,21 @@ def _cascade_run(dt, n_sub):
 def test_energy_balance_over_a_run():
     """Energy in = R i^2 losses + change of magnetic energy + magnet's mechanical work.
 
-    Within 0.5 % of the energy drawn (the issue's criterion) and, more sharply, within
-    0.5 % of the energy the magnet exchanges with the mechanics (sum |F dg| + |dW|, about
-    250 J): dropping the net work (10.5 J) would leave a residual of 4 % of it. The residual
-    is the scheme's O(dt^2) error: it falls about 4x when dt halves.
+    The scheme books the magnet's work as the Newmark step does (docs/EMS.md section 3), so
+    the residual is, to rounding, the force change times the error of the gap prediction,
+    -sum (F_k+1 - F_k)/2 (g_k+1 - g*_k+1) (checked to 1e-9 of the input: sums of 1,000
+    terms of ~1 J). That is of third order in dt (the Taylor predictor's error is
+    O(dt^3) and the force change O(dt)): the residual falls more than 6x when dt halves
+    (measured 9.5x). Within 0.5 % of the energy drawn (the issue's criterion) and of the
+    energy the magnet exchanges with the mechanics (sum |F dg| + |dW|, about 250 J;
+    dropping the net work, 10.5 J, would leave 4 % of it): measured 6e-8 of the input.
     """
     res = [_cascade_run(1e-3, 10), _cascade_run(5e-4, 5)]
     bal = [energy_balance(r) for r in res]
     for r, b in zip(res, bal, strict=True):
         assert r.status == "ok"
         exchange = b["mechanical_work_abs"] + abs(b["delta_magnetic"])
+        assert abs(b["residual"] - b["prediction"]) < 1e-9 * b["energy_in"]
         assert abs(b["residual"]) < 0.005 * b["energy_in"]
         assert abs(b["residual"]) < 0.005 * exchange
         assert exchange > 0.1 * b["energy_in"]  # the run really exchanges energy
@@ -182,9 +187,9 @@ def test_energy_balance_over_a_run():
     b = bal[0]
     print(f"\nenergy (dt 1 ms): in {b['energy_in']:.3f} J, loss {b['loss']:.3f} J, "
           f"dW {b['delta_magnetic']:.3f} J, work {b['mechanical_work']:.3f} J, "
-          f"residual {b['residual']:.2e} J = {b['residual'] / b['energy_in']:.2e} of input; "
-          f"residual ratio dt -> dt/2: {ratio:.2f}")
-    assert 3.0 < ratio < 5.0
+          f"residual {b['residual']:.2e} J = {b['residual'] / b['energy_in']:.2e} of input "
+          f"(prediction term {b['prediction']:.2e} J); residual ratio dt -> dt/2: {ratio:.2f}")
+    assert ratio > 6.0
 
 
 # ------------------------------------------------------------------ order of the scheme

@@ -111,19 +111,26 @@ def test_short_ems_training_lowers_evaluation_cost(tmp_path):
     assert cost[-1] < cost[0]
 
 
-def _energy_balance(dt, guideway, design_acc=DESIGN_BOGIE_ACC):
-    """Over one episode with the cascade: (energy in, loss, change of W, magnet work) [J].
+def _energy_balance(dt, guideway, controller="cascade", n_spans=2):
+    """Over one episode (seed 1000): (energy in, loss, change of W, magnet work) [J].
 
-    The work is -sum (F_k + F_k+1)/2 (g_k+1 - g_k) over bogies and steps (Newmark's
-    trapezoidal force), with g = g0 + e the gap (so it includes the work against the guideway
-    profile that the propulsion supplies).
+    ``controller``: ``"cascade"`` (the default, derivative capped), ``"pid-uncapped"`` (the
+    cascade with the thesis PID's full derivative) or ``"lqr-ems"`` (voltage mode). The
+    work is -sum (F_k + F_k+1)/2 (g_k+1 - g_k) over bogies and steps (Newmark's
+    trapezoidal force), with g = g0 + e the gap (so it includes the work against the
+    guideway profile that the propulsion supplies).
     """
     from baselines.cascade import CascadeController
     from hyperloop_env.electromagnet import magnetic_energy
 
-    env = HyperloopEMSEnv(n_spans=2, action_mode="current", dt=dt, guideway=guideway)
+    mode = "voltage" if controller == "lqr-ems" else "current"
+    env = HyperloopEMSEnv(n_spans=n_spans, action_mode=mode, dt=dt, guideway=guideway)
     obs, _ = env.reset(seed=1000)
-    ctl = CascadeController.from_env(env, design_acc=design_acc)
+    if controller == "lqr-ems":
+        ctl = make_controller("lqr-ems", env)
+    else:
+        ctl = CascadeController.from_env(
+            env, design_acc=None if controller == "pid-uncapped" else DESIGN_BOGIE_ACC)
     ctl.reset(1)
     core = env.core
     st, coil = core.sim.state, core.ems_state
@@ -149,31 +156,34 @@ def _energy_balance(dt, guideway, design_acc=DESIGN_BOGIE_ACC):
 
 
 def test_energy_balance_over_an_episode():
-    """Energy in = R i^2 loss + change of magnetic energy + the magnets' work.
+    """Energy in = R i^2 loss + change of magnetic energy + the magnets' work, at dt = 1 ms.
 
-    Smooth guideway (the gap moves with the tube), default cascade: residual 6.2e-5 of the
-    input at 1 ms, 4.0x smaller at 0.5 ms (second order; required > 3x). Irregular
-    guideway (seed 1000, 2 spans) with the thesis PID uncapped (the motion of the original
-    check): 0.27 % of the input at 1 ms (required 0.5 %), 0.13 % at 0.5 ms. The coil sees
-    the gap extrapolated linearly to t + dt, and the profile (linear on a 0.1 m grid) has
-    kinks within each 0.3 m step; the residual is the force fluctuation times that
-    prediction error, so it depends on the motion: with the default cascade (derivative
-    capped by the supply, a less damped bogie) 0.62 % at 1 ms and 0.24 % at 0.5 ms
-    (required 1 %; docs/EMS.md section 4).
+    The coil books the magnets' work as the Newmark step does, so what is left is the force
+    change times the error of the gap prediction (docs/EMS.md section 3): third order in
+    dt, whatever the guideway's kinks (the prediction takes the surface at t + dt).
+    Tolerance: the issue's 0.5 % of the input, for every controller. Measured (2026-12-15),
+    irregular guideway (seed 1000): over the benchmark's 45 spans the default cascade
+    2.96e-4 of the input (the linear gap extrapolation 2 g_k - g_k-1 of the first version
+    left 6.9e-3 there), lqr-ems 5.8e-5; over 2 spans the cascade 2.9e-4, the thesis PID
+    uncapped 4.2e-4. The cascade's residual over 45 spans falls 8.9x when dt halves,
+    required > 6x (third order: 8x; the first version's fell 3.1x). Smooth guideway,
+    cascade: 2e-5 of the input, required 5e-4.
     """
-    res = {}
-    for dt in (1e-3, 5e-4):
-        e_in, loss, dw, work = _energy_balance(dt, "smooth")
-        res[dt] = e_in - loss - dw - work
-        print(f"smooth dt={dt}: in {e_in:.2f} J = loss {loss:.2f} + dW {dw:.3f} + work "
-              f"{work:.3f} + residual {res[dt]:.4f}")
-        assert abs(res[dt]) < 5e-4 * e_in
-    assert abs(res[1e-3]) > 3.0 * abs(res[5e-4])
-    for design_acc, tol in ((None, 5e-3), (DESIGN_BOGIE_ACC, 1e-2)):
-        e_in, loss, dw, work = _energy_balance(1e-3, "german-low", design_acc)
-        print(f"irregular, design_acc={design_acc}: in {e_in:.1f} J, residual "
-              f"{e_in - loss - dw - work:.3f} J")
-        assert abs(e_in - loss - dw - work) < tol * e_in
+    e_in, loss, dw, work = _energy_balance(1e-3, "smooth")
+    print(f"smooth: in {e_in:.2f} J = loss {loss:.2f} + dW {dw:.3f} + work {work:.3f} "
+          f"+ residual {e_in - loss - dw - work:.4f}")
+    assert abs(e_in - loss - dw - work) < 5e-4 * e_in
+    residual = {}
+    for name, n_spans, dt in (("cascade", 45, 1e-3), ("cascade", 45, 5e-4),
+                              ("lqr-ems", 45, 1e-3), ("cascade", 2, 1e-3),
+                              ("pid-uncapped", 2, 1e-3)):
+        e_in, loss, dw, work = _energy_balance(dt, "german-low", name, n_spans)
+        r = residual[name, n_spans, dt] = e_in - loss - dw - work
+        print(f"irregular, {name}, {n_spans} spans, dt={dt}: in {e_in:.1f} J = loss {loss:.1f} "
+              f"+ dW {dw:.2f} + work {work:.2f} + residual {r:.3f} J ({r / e_in:.2e} of the "
+              "input)")
+        assert abs(r) < 5e-3 * e_in
+    assert abs(residual["cascade", 45, 1e-3]) > 6.0 * abs(residual["cascade", 45, 5e-4])
 
 
 def test_slew_cap_of_the_cascade_derivative():

@@ -37,7 +37,9 @@ def test_start_is_the_nominal_equilibrium():
 
     At the start every coil carries i0 = g0 sqrt(F_st / k) and the voltage R i0 keeps the
     flux constant, so the force equals the static force to rounding (1e-12 relative; the
-    flux does not move and, without leakage, the force at fixed flux ignores the gap).
+    flux does not move and, without leakage, the force at fixed flux ignores the gap). The
+    current i = lambda g / c follows the gap the tube's yield opens (up to 1e-7 m of the
+    10 mm), so the loss is R i0^2 to within 2 max|e| / g0 relative.
     """
     env = HyperloopEMSEnv(guideway="smooth", **FAST)
     _, info = env.reset(seed=0)
@@ -51,7 +53,8 @@ def test_start_is_the_nominal_equilibrium():
     # the power is the nominal loss: sum R i0^2 over the bogies, per tonne of pod
     r = BASELINE_ELECTROMAGNET.resistance
     expect = r * np.sum(env.config.nominal_currents ** 2) / (env.config.pod.total_mass / 1e3)
-    assert info["coil_power_w_per_t"] == pytest.approx(expect, rel=1e-9)
+    rel = 2.0 * np.max(np.abs(info["gap_error_m"])) / env.config.nominal_gap
+    assert info["coil_power_w_per_t"] == pytest.approx(expect, rel=rel)
     assert info["voltage_limit_share"] == 0.0
 
 

@@ -173,7 +173,7 @@ class EMSCore(HyperloopCore):
         s = self.ems_state
         s.flux[index] = em.inductance(gap) * cur
         s.integral[index] = em.resistance * cur / self.gains.ki  # PI output R i at zero error
-        s.gap_prev[index] = gap
+        s.tube_prev[index] = st.tube_under_bogie[index]
         s.current[index] = cur
         s.voltage[index] = em.resistance * cur
         for arr in (s.energy, s.loss, s.at_limit, s.summary):

@@ -2,19 +2,25 @@ r"""Compiled actuator stage of ``HyperloopEMS-v0``: action -> coil -> magnet for
 
 Per physics step and bogie (all inside one compiled call, as in :mod:`.env_step`):
 
-1. **Gap prediction.** :math:`g^* = 2 g_k - g_{k-1}` (linear extrapolation of the measured
-   gap, clamped to at least :math:`g_k / 2`). Without leakage the force at fixed flux does not
-   depend on the gap, so :math:`g^*` enters only through the resistive term of the coil step
-   (an :math:`O(\Delta t^2)` error in :math:`g^*` is an :math:`O(\Delta t^3)` local error of
-   the flux, keeping the scheme second order) and the inverse force law of the residual mode.
+1. **Gap prediction.** :math:`g^*` for :math:`t + \Delta t` from the bogie's Newmark state
+   (acceleration held), the tube's deflection under the bogie extrapolated linearly and the
+   guideway surface at the bogie's position at :math:`t + \Delta t`
+   (:func:`~hyperloop_env.timestep.predict_gap_errors`; clamped to at least :math:`g_k / 2`).
+   Without leakage the force at fixed flux does not depend on the gap, so :math:`g^*`
+   enters through the resistive term of the coil step, the current the PI loop measures and
+   the inverse force law of the residual mode, and it is all that the energy balance leaves
+   open: the residual is :math:`-\sum \tfrac12 \Delta F\,(g_{k+1} - g^*)`
+   (:mod:`hyperloop_env.electromagnet_step`). The surface is linear between grid points
+   0.1 m apart, three kinks per 0.3 m step: extrapolating the measured gap linearly (the
+   first version) left 0.69 % of the input over 45 spans with the default cascade.
 2. **Command.** ``"voltage"``: :math:`u = u_0 + a V_{max}`; ``"current"``:
    :math:`i_{ref} = i_0 + a (i_{max} - i_0)`; ``"residual"``: the force demand of the base
    PID plus the residual (:func:`.env_step.request_forces`), turned into a current by the
    closed-form inverse force law :math:`i_{ref} = g^* \sqrt{F/k}` at the predicted gap.
 3. **Coil.** :func:`~hyperloop_env.electromagnet_step.coil_advance` over the step in
-   ``n_sub`` trapezoidal substeps (voltage mode) or with the inner PI current loop
-   (current and residual modes), chopper limits :math:`|u| \le V_{max}`,
-   :math:`0 \le i \le i_{max}`.
+   ``n_sub`` trapezoidal substeps, the resistive term at the mean gap
+   :math:`(g_k + g^*)/2` (voltage mode) or with the inner PI current loop (current and
+   residual modes), chopper limits :math:`|u| \le V_{max}`, :math:`0 \le i \le i_{max}`.
 4. **Force and physics.** :math:`F = F(\lambda_{k+1}, g^*)` into the batched simulator's own
    staggered Newmark step (:func:`~hyperloop_env.timestep.batch_step_one`); then the cost
    terms and the end of the episode exactly as in ``Hyperloop-v0``
@@ -37,7 +43,7 @@ from ..electromagnet_step import (
     coil_current,
     coil_force,
 )
-from ..timestep import NJIT_OPTIONS, batch_step_one
+from ..timestep import NJIT_OPTIONS, batch_step_one, predict_gap_errors
 from .env_step import (
     EnvOperator,
     finish_env_step,
@@ -106,7 +112,8 @@ class EMSState(NamedTuple):
     ----------
     flux : flux linkage lambda [Wb].
     integral : integral of the inner loop's current error [A s].
-    gap_prev : gap at the previous physics step [m] (for the gap prediction).
+    tube_prev : tube deflection under each bogie at the previous physics step [m] (for
+        the gap prediction, :func:`~hyperloop_env.timestep.predict_gap_errors`).
     current : coil current after the last step [A].
     voltage : mean applied coil voltage over the last env step [V].
     energy : electrical energy drawn over the last env step [J].
@@ -118,7 +125,7 @@ class EMSState(NamedTuple):
 
     flux: np.ndarray
     integral: np.ndarray
-    gap_prev: np.ndarray
+    tube_prev: np.ndarray
     current: np.ndarray
     voltage: np.ndarray
     energy: np.ndarray
@@ -150,25 +157,21 @@ def _coil_command(stage, u0, i0, a, demand, gap_next):
 
 
 @njit(inline="always", **NJIT_OPTIONS)
-def _actuate(stage, levels, e_b, ems, b, actions_b, demand, forces_out):
-    """Advance pod ``b``'s coils over one physics step; magnet forces into ``forces_out``.
-
-    ``levels`` = (u0, i0) rows of pod ``b`` [V, A]; ``e_b`` its gap errors [m].
-    """
+def _actuate(stage, levels, e_b, e_pred, ems, b, actions_b, demand, forces_out):
+    """Advance pod ``b``'s coils over one physics step; magnet forces into ``forces_out``."""
     u0, i0 = levels
     g0 = stage.nominal_gap
     coil = stage.coil
     current_mode = stage.mode != MODE_VOLTAGE
     for i in range(actions_b.shape[0]):
         g = max(g0 + e_b[i], 1e-6 * g0)
-        g_next = max(2.0 * g - ems.gap_prev[b, i], 0.5 * g)
+        g_next = max(g0 + e_pred[i], 0.5 * g)
         cmd = _coil_command(stage, u0[i], i0[i], actions_b[i], demand[i], g_next)
         st, u, en, loss, sat = coil_advance(coil, stage.gains,
                                             CoilState(ems.flux[b, i], ems.integral[b, i]),
                                             g, g_next, cmd, stage.n_sub, current_mode)
         ems.flux[b, i] = st.flux
         ems.integral[b, i] = st.integral
-        ems.gap_prev[b, i] = g
         ems.voltage[b, i] += u
         ems.energy[b, i] += en
         ems.loss[b, i] += loss
@@ -204,6 +207,7 @@ def ems_env_step(op, state, scratch, env, ems, actions, active):
     n = actions.shape[1]
     demand = np.zeros(n)
     zero = np.zeros(n)
+    e_pred = np.zeros(n)
     for b in range(actions.shape[0]):
         if not active[b]:
             continue
@@ -223,9 +227,11 @@ def ems_env_step(op, state, scratch, env, ems, actions, active):
         for _ in range(frame_skip):
             if stage.mode == MODE_RESIDUAL:
                 request_forces(True, f_static_b, df_b, row, E[b], actions[b], dt, demand)
-                _actuate(stage, levels, E[b], ems, b, zero, demand, forces_req)
+                act = zero
             else:
-                _actuate(stage, levels, E[b], ems, b, actions[b], demand, forces_req)
+                act = actions[b]
+            predict_gap_errors(pod_physics, state, b, ems.tube_prev[b], e_pred)
+            _actuate(stage, levels, E[b], e_pred, ems, b, act, demand, forces_req)
             batch_step_one(pod_physics, state, scratch, b, forces_req)
             g, ac, ef = substep_costs(eop, pod_physics, state, env, b)
             c0 += g
