@@ -6,8 +6,10 @@ Three stages per bogie:
    default, ``gains=TABLE_2_4`` for the thesis's first set), the same
    :class:`~hyperloop_env.pid.DiscretePID` as the ``pid-retuned`` controller of
    ``Hyperloop-v0``, giving a force demand :math:`F` for :math:`t + \Delta t`, with its
-   derivative gain capped by the supply (:func:`slew_limited_gains`): the derivative term
-   asks for a force rate :math:`k_d\,\ddot e`, and the coil can raise the force at most at
+   derivative gain capped by the supply
+   (:func:`~hyperloop_env.electromagnet.slew_limited_gains`, re-exported here; also the
+   default base PID of the env's residual mode): the derivative term asks for a force rate
+   :math:`k_d\,\ddot e`, and the coil can raise the force at most at
    :math:`\dot F_{max} = k_i (V_{max} - R i_0)/L_0` (7.0e5 N/s at the baseline), so the
    per-bogie :math:`k_d` is at most :math:`\dot F_{max}/a_{design}`,
    :data:`DESIGN_BOGIE_ACC` = 60 m/s^2 (0.48 x Table 4.1's at 330 V; no cap above
@@ -15,7 +17,8 @@ Three stages per bogie:
 2. **Inverse force law, in closed form** (no table): :math:`i_{ref} = g^*\sqrt{F/k}` from
    :math:`F = k (i/g)^2`, exact for the model, at the gap predicted for
    :math:`t + \Delta t`, :math:`g^* = g_0 + e + \Delta t\,\dot e` (the observed gap and its
-   backward-difference rate: the same prediction the env's coil step uses). Negative
+   backward-difference rate; the env's coil step predicts from the bogie's Newmark state
+   and the surface at :math:`t + \Delta t`, which the controller does not see). Negative
    demands give 0 (the magnet only attracts); references are cut to :math:`[0, i_{max}]`.
 3. **Inner loop**: the env's PI current loop (``action_mode="current"``), which runs in the
    compiled step at ``coil_substeps`` per physics step, with anti-windup by conditional
@@ -48,10 +51,9 @@ lost one of 12 pods, 58-80 m/s^2 none of 112.
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 
+from hyperloop_env.electromagnet import DESIGN_BOGIE_ACC, slew_limited_gains
 from hyperloop_env.envs.core import GAP_RATE_SCALE
 from hyperloop_env.params import TABLE_4_1, ParameterError, PIDGains
 from hyperloop_env.pid import DiscretePID
@@ -59,46 +61,6 @@ from hyperloop_env.pid import DiscretePID
 from .base import Controller
 
 __all__ = ["DESIGN_BOGIE_ACC", "CascadeController", "cascade", "slew_limited_gains"]
-
-#: Bogie acceleration [m/s^2] at which the outer loop's derivative term may ask for the
-#: coil's fastest force rise (module docstring; about 2 x the ideal-actuator loop's RMS).
-DESIGN_BOGIE_ACC = 60.0
-
-
-def slew_limited_gains(gains: PIDGains, magnet, n_bogies: int,
-                       design_acc: float = DESIGN_BOGIE_ACC) -> PIDGains:
-    r"""``gains`` with the per-bogie derivative gain capped at :math:`\dot F_{max}/a`.
-
-    Parameters
-    ----------
-    gains : PIDGains
-        Vehicle gains.
-    magnet : ElectromagnetParams
-        The coil (:attr:`~hyperloop_env.electromagnet.ElectromagnetParams.force_slew_rate`).
-    n_bogies : int
-    design_acc : float
-        Design bogie acceleration a [m/s^2] (> 0).
-
-    Returns
-    -------
-    PIDGains
-        ``gains`` itself when the cap is inactive, else a copy with a smaller ``kd``.
-
-    Examples
-    --------
-    >>> from hyperloop_env.electromagnet import BASELINE_ELECTROMAGNET as em
-    >>> g = slew_limited_gains(TABLE_4_1, em, 20)
-    >>> round(g.per_bogie(20)[2]), round(TABLE_4_1.per_bogie(20)[2])
-    (11739, 24248)
-    """
-    if not design_acc > 0:
-        raise ParameterError(f"design_acc={design_acc} is invalid: allowed range is > 0 m/s^2")
-    kd_max = magnet.force_slew_rate / float(design_acc)
-    kd = gains.per_bogie(n_bogies)[2]
-    if kd <= kd_max:
-        return gains
-    return replace(gains, kd=gains.kd * kd_max / kd)
-
 
 class CascadeController(Controller):
     """PID force demand, closed-form inverse force law, current reference for the env's PI loop.

@@ -109,15 +109,16 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .params import BASELINE_POD
-from .validation import check, non_negative_float, positive_float
+from .params import BASELINE_POD, PIDGains
+from .validation import ParameterError, check, non_negative_float, positive_float
 
 __all__ = [
     "BASELINE_ELECTROMAGNET",
+    "DESIGN_BOGIE_ACC",
     "MU0",
     "ElectromagnetParams",
     "coenergy",
@@ -130,6 +131,7 @@ __all__ = [
     "inverse_force_law",
     "linear_model",
     "magnetic_energy",
+    "slew_limited_gains",
 ]
 
 #: Vacuum permeability mu0 [H/m] (the pre-2019 exact value; the SI 2019 value differs by
@@ -376,6 +378,59 @@ def linear_model(params: ElectromagnetParams, mass: float, stiffness: float = 0.
     ])
     b = np.array([[0.0], [0.0], [1.0 / l0]])
     return a, b
+
+
+#: Bogie acceleration [m/s^2] at which a force loop's derivative term may ask for the coil's
+#: fastest force rise (:func:`slew_limited_gains`; about 2 x the RMS bogie acceleration of
+#: the ideal-actuator PID on the irregular guideway, 31 m/s^2; ``docs/EMS.md`` section 7.1).
+DESIGN_BOGIE_ACC = 60.0
+
+
+def slew_limited_gains(gains: PIDGains, magnet: ElectromagnetParams, n_bogies: int,
+                       design_acc: float = DESIGN_BOGIE_ACC) -> PIDGains:
+    r"""``gains`` with the per-bogie derivative gain capped at :math:`\dot F_{max}/a`.
+
+    A PID's derivative term asks for a force rate :math:`k_d\,\ddot e`; the coil can
+    raise its force at most at :math:`\dot F_{max} = k_i (V_{max} - R i_0)/L_0`
+    (:attr:`ElectromagnetParams.force_slew_rate`, 7.0e5 N/s at the baseline), so the
+    per-bogie :math:`k_d` is capped at :math:`\dot F_{max}/a` for a design bogie
+    acceleration :math:`a`. A property of the magnet, used by the ``cascade`` controller
+    and as the default base PID of ``HyperloopEMS-v0``'s residual mode.
+
+    Parameters
+    ----------
+    gains : PIDGains
+        Vehicle gains.
+    magnet : ElectromagnetParams
+        The coil.
+    n_bogies : int
+    design_acc : float
+        Design bogie acceleration a [m/s^2] (> 0).
+
+    Returns
+    -------
+    PIDGains
+        ``gains`` itself when the cap is inactive, else a copy with a smaller ``kd``.
+
+    Raises
+    ------
+    ParameterError
+        ``design_acc`` not > 0.
+
+    Examples
+    --------
+    >>> from hyperloop_env.params import TABLE_4_1
+    >>> g = slew_limited_gains(TABLE_4_1, BASELINE_ELECTROMAGNET, 20)
+    >>> round(g.per_bogie(20)[2]), round(TABLE_4_1.per_bogie(20)[2])
+    (11739, 24248)
+    """
+    if not design_acc > 0:
+        raise ParameterError(f"design_acc={design_acc} is invalid: allowed range is > 0 m/s^2")
+    kd_max = magnet.force_slew_rate / float(design_acc)
+    kd = gains.per_bogie(n_bogies)[2]
+    if kd <= kd_max:
+        return gains
+    return replace(gains, kd=gains.kd * kd_max / kd)
 
 
 def _summary(params: ElectromagnetParams = BASELINE_ELECTROMAGNET) -> str:

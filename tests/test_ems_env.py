@@ -84,6 +84,40 @@ def test_residual_zero_action_holds_the_pod():
     assert 0.0 < info["coil_power_w_per_t"] < 5e3
 
 
+def _zero_residual_episode(seed, **kwargs):
+    env = HyperloopEMSEnv(action_mode="residual", **kwargs)
+    env.reset(seed=seed)
+    steps = 0
+    while True:
+        _, _, term, trunc, info = env.step(np.zeros(20, np.float32))
+        steps += 1
+        if term or trunc:
+            return steps, term, info
+
+
+def test_residual_mode_base_pid_is_slew_limited():
+    """The residual mode's default base PID is the cascade's: Table 4.1, kd capped by the coil.
+
+    Per bogie kd = force_slew_rate / 60 m/s^2 = 11,739 N s/m (Table 4.1: 24,248), kp and ki
+    unchanged; with a stiff supply (1 kV) no cap. With zero residual it crosses the
+    benchmark's 45 spans on seed 2075, which the uncapped Table 4.1 PID loses (loss of lift
+    after 2,105 steps; docs/EMS.md section 7.1).
+    """
+    from hyperloop_env.electromagnet import DESIGN_BOGIE_ACC
+    from hyperloop_env.params import TABLE_4_1
+
+    cfg = HyperloopEMSEnv(action_mode="residual", n_spans=2).config
+    kp, ki, kd = cfg.base_gains.per_bogie(20)
+    assert kd == pytest.approx(BASELINE_ELECTROMAGNET.force_slew_rate / DESIGN_BOGIE_ACC)
+    assert kd < 0.5 * TABLE_4_1.per_bogie(20)[2]
+    assert (kp, ki) == TABLE_4_1.per_bogie(20)[:2]
+    assert HyperloopEMSEnv(n_spans=2, voltage_max=1000.0).config.base_gains == TABLE_4_1
+    steps, term, info = _zero_residual_episode(2075)
+    assert not term and info["truncation_reason"] == "left_tube" and steps > 5000
+    steps, term, info = _zero_residual_episode(2075, base_gains=TABLE_4_1)
+    assert term and info["termination_reason"] == "loss_of_lift"
+
+
 def test_vector_env_matches_single_envs_step_for_step():
     seeds = [10, 11, 12]
     venv = HyperloopEMSVectorEnv(num_envs=3, action_mode="residual", **FAST)

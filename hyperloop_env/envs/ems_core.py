@@ -19,10 +19,11 @@ from ..electromagnet import (
     BASELINE_ELECTROMAGNET,
     ElectromagnetParams,
     current_for_force,
+    slew_limited_gains,
 )
 from ..electromagnet_step import coil_operator, current_loop_gains
 from ..guideway import GuidewayProfile
-from ..params import MagnetParams, ParameterError
+from ..params import TABLE_4_1, MagnetParams, ParameterError, PIDGains
 from ..timestep import specialize
 from ..validation import check, positive_float, positive_int
 from .core import OBS_CLIP, EnvConfig, HyperloopCore
@@ -58,9 +59,13 @@ class EMSConfig(EnvConfig):
 
     Those of ``Hyperloop-v0``, plus ``electromagnet`` (an :class:`ElectromagnetParams`) and
     flat overrides of its fields (:data:`MAGNET_FIELDS`), ``current_bandwidth_hz`` and
-    ``coil_substeps``.
+    ``coil_substeps``. ``base_gains`` (the residual mode's base PID) defaults to ``None``,
+    resolved at construction to Table 4.1 with the derivative capped by this magnet's force
+    slew rate (:func:`~hyperloop_env.electromagnet.slew_limited_gains`, the ``cascade``
+    controller's outer loop); gains given are used as they are.
     """
 
+    base_gains: PIDGains | None = None
     action_mode: str = "voltage"
     electromagnet: ElectromagnetParams = BASELINE_ELECTROMAGNET
     current_bandwidth_hz: float = 100.0
@@ -91,7 +96,10 @@ class EMSConfig(EnvConfig):
               "power per tonne are fixed per env from the nominal pod, not redrawn per pod)")
         positive_float("current_bandwidth_hz", self.current_bandwidth_hz, "Hz")
         positive_int("coil_substeps", self.coil_substeps)
-        self.magnet_params  # noqa: B018  (validates the nominal point of the heaviest bogie)
+        em = self.magnet_params  # validates the nominal point of the heaviest bogie
+        if self.base_gains is None:
+            object.__setattr__(self, "base_gains",
+                               slew_limited_gains(TABLE_4_1, em, self.pod.n_bogies))
 
     @property
     def magnet_params(self) -> ElectromagnetParams:

@@ -109,6 +109,12 @@ class HyperloopEMSEnv(HyperloopEnv):
       nominal gap is the env's ``nominal_gap`` and its nominal force the largest static
       share (a nominal point beyond ``current_max`` or ``voltage_max`` raises
       ``ValueError`` naming that parameter);
+    * ``base_gains`` (residual mode): default ``None``, Table 4.1 with the per-bogie
+      derivative gain capped by the coil's force slew rate,
+      :math:`k_d \le k_i (V_{max} - R i_0) / L_0 / a_d`, :math:`a_d` = 60 m/s^2
+      (:func:`~hyperloop_env.electromagnet.slew_limited_gains`: 11,739 instead of 24,248
+      N s/m per bogie at 330 V, no cap from about 620 V; the ``cascade`` controller's outer
+      loop); a ``PIDGains`` given is used as it is;
     * ``action_mode`` = ``"voltage"`` | ``"current"`` | ``"residual"``;
       ``current_bandwidth_hz`` = 100 (inner loop); ``coil_substeps`` = 4 (electrical
       substeps per physics step, h = 0.25 ms; the discrete inner loop is the designed
@@ -118,6 +124,13 @@ class HyperloopEMSEnv(HyperloopEnv):
     **Version history**
 
     * v0: initial version.
+    * v0 (2026-12-15, energy-consistent coil): the coil's resistive term at the step's mean
+      gap and the gap predicted from the bogie's Newmark state and the surface at
+      :math:`t + \Delta t` (the energy balance closes to the force change times the
+      prediction error, 3e-4 of the input with the cascade instead of 7e-3); the
+      residual mode's default base PID slew-limited (``base_gains`` above; the uncapped
+      Table 4.1 PID lost seeds 2075 and 2124 with zero residual). Results of the
+      ``"voltage"`` and ``"current"`` modes move by the changed discretisation only.
     """
 
     config_class = EMSConfig
