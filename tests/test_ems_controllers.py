@@ -32,7 +32,8 @@ def test_cascade_converges_to_the_ideal_actuator():
     about 620 V) on the same guideways (seeds 1000, 1001, 4 spans). The
     relative distance of the scorecard metrics to the PID on ``Hyperloop-v0`` shrinks as
     V_max and the inner bandwidth grow; at 10 kV / 3 kHz it is below 1 % (what remains is
-    the inner loop's 53 us lag and the rounding of the gap prediction; measured 0.1 %).
+    the inner loop's 53 us lag and the error of the controller's gap extrapolation, which
+    its inverse force law uses, at the profile's kinks; measured 0.11 %).
     """
     levels = [(330.0, 100.0), (1000.0, 300.0), (10000.0, 3000.0)]
     base, rows = cascade_vs_ideal(levels, [1000, 1001], SHORT)
