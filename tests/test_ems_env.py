@@ -37,7 +37,9 @@ def test_start_is_the_nominal_equilibrium():
 
     At the start every coil carries i0 = g0 sqrt(F_st / k) and the voltage R i0 keeps the
     flux constant, so the force equals the static force to rounding (1e-12 relative; the
-    flux does not move and, without leakage, the force at fixed flux ignores the gap).
+    flux does not move and, without leakage, the force at fixed flux ignores the gap). The
+    current i = lambda g / c follows the gap the tube's yield opens (up to 1e-7 m of the
+    10 mm), so the loss is R i0^2 to within 2 max|e| / g0 relative.
     """
     env = HyperloopEMSEnv(guideway="smooth", **FAST)
     _, info = env.reset(seed=0)
@@ -51,7 +53,8 @@ def test_start_is_the_nominal_equilibrium():
     # the power is the nominal loss: sum R i0^2 over the bogies, per tonne of pod
     r = BASELINE_ELECTROMAGNET.resistance
     expect = r * np.sum(env.config.nominal_currents ** 2) / (env.config.pod.total_mass / 1e3)
-    assert info["coil_power_w_per_t"] == pytest.approx(expect, rel=1e-9)
+    rel = 2.0 * np.max(np.abs(info["gap_error_m"])) / env.config.nominal_gap
+    assert info["coil_power_w_per_t"] == pytest.approx(expect, rel=rel)
     assert info["voltage_limit_share"] == 0.0
 
 
@@ -79,6 +82,40 @@ def test_residual_zero_action_holds_the_pod():
             break
     assert trunc and not term and info["truncation_reason"] == "left_tube"
     assert 0.0 < info["coil_power_w_per_t"] < 5e3
+
+
+def _zero_residual_episode(seed, **kwargs):
+    env = HyperloopEMSEnv(action_mode="residual", **kwargs)
+    env.reset(seed=seed)
+    steps = 0
+    while True:
+        _, _, term, trunc, info = env.step(np.zeros(20, np.float32))
+        steps += 1
+        if term or trunc:
+            return steps, term, info
+
+
+def test_residual_mode_base_pid_is_slew_limited():
+    """The residual mode's default base PID is the cascade's: Table 4.1, kd capped by the coil.
+
+    Per bogie kd = force_slew_rate / 60 m/s^2 = 11,739 N s/m (Table 4.1: 24,248), kp and ki
+    unchanged; with a stiff supply (1 kV) no cap. With zero residual it crosses the
+    benchmark's 45 spans on seed 2075, which the uncapped Table 4.1 PID loses (loss of lift
+    after 2,105 steps; docs/EMS.md section 7.1).
+    """
+    from hyperloop_env.electromagnet import DESIGN_BOGIE_ACC
+    from hyperloop_env.params import TABLE_4_1
+
+    cfg = HyperloopEMSEnv(action_mode="residual", n_spans=2).config
+    kp, ki, kd = cfg.base_gains.per_bogie(20)
+    assert kd == pytest.approx(BASELINE_ELECTROMAGNET.force_slew_rate / DESIGN_BOGIE_ACC)
+    assert kd < 0.5 * TABLE_4_1.per_bogie(20)[2]
+    assert (kp, ki) == TABLE_4_1.per_bogie(20)[:2]
+    assert HyperloopEMSEnv(n_spans=2, voltage_max=1000.0).config.base_gains == TABLE_4_1
+    steps, term, info = _zero_residual_episode(2075)
+    assert not term and info["truncation_reason"] == "left_tube" and steps > 5000
+    steps, term, info = _zero_residual_episode(2075, base_gains=TABLE_4_1)
+    assert term and info["termination_reason"] == "loss_of_lift"
 
 
 def test_vector_env_matches_single_envs_step_for_step():
