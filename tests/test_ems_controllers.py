@@ -91,24 +91,9 @@ def test_scorecard_on_the_ems_env_reports_power_and_voltage_limit(name):
 
 
 @pytest.mark.slow
-def test_short_ems_training_lowers_evaluation_cost(tmp_path):
+def test_short_ems_training_lowers_evaluation_cost(short_training):
     """PPO residual on the in-kernel cascade, 4-span tubes: evaluation cost falls in 200k steps."""
-    from pathlib import Path
-
-    from agents.common.config import load_config
-    from agents.common.train import train
-
-    cfg = load_config(Path(__file__).parents[1] / "agents/ppo/configs/ems_residual.yaml",
-                      {"total_timesteps": 200_000})
-    assert cfg["env_id"] == "HyperloopEMS-v0"
-    cfg["env"] = {**cfg["env"], "n_spans": 4}
-    cfg["eval"] = {"seeds": [2000, 2001, 2002, 2003], "freq": 40_000}
-    run = tmp_path / "run"
-    train(cfg, run, progress=False)
-    ev = np.load(run / "eval" / "evaluations.npz")
-    cost = -ev["results"].mean(axis=1)
-    by_step = dict(zip(ev["timesteps"].tolist(), cost.round(1).tolist(), strict=True))
-    print("evaluation cost by step:", by_step)
+    cost = short_training("ems_residual", 200_000, 40_000)
     assert cost[-1] < cost[0]
 
 
