@@ -479,7 +479,54 @@ def kalman_gains(A: np.ndarray, C: np.ndarray, QN: np.ndarray, RN: np.ndarray,
     return np.diag(te) @ Ls @ Tyi, np.diag(te) @ Ms @ Tyi
 
 
-class LQGController(Controller):
+class KalmanFeedback(Controller):
+    """Shared machinery of the estimator-based controllers (``lqr``, ``lqr-preview``).
+
+    Per row: the prior estimate ``_xp`` (B, n_est), the force deviation applied last
+    ``_fprev`` (B, n) [N] and the integral states ``_integ`` (B, n) [m s]. A subclass sets the
+    sensor model ``_CeT``, ``_DeT``, the update gain ``_MfT``, the sensor columns ``_ycols``
+    and scales ``_yscale``, and the prediction ``x_{k+1} = x_post A^T + f_k B_0^T +
+    f_{k+1} B_1^T`` as ``_AT``, ``_B0T``, ``_B1T``; its ``_act`` calls :meth:`_update` and
+    ends with :meth:`_commit`.
+    """
+
+    n_est: int
+
+    def _reset_rows(self, rows: np.ndarray) -> None:
+        B, n = self._batch, self.n
+        if not hasattr(self, "_xp") or self._xp.shape[0] != B:
+            self._xp = np.zeros((B, self.n_est))
+            self._fprev = np.zeros((B, n))
+            self._integ = np.zeros((B, n))
+            rows = np.ones(B, dtype=bool)
+        for arr in (self._xp, self._fprev, self._integ):
+            arr[rows] = 0.0
+
+    def _update(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(posterior estimate (B, n_est), scaled measurements (B, n + n + 2)) for the
+        observations (B, d); a saturated sensor channel carries no information."""
+        raw = obs[:, self._ycols].astype(float)
+        y = raw * self._yscale
+        innov = y - self._xp @ self._CeT - self._fprev @ self._DeT
+        innov[np.abs(raw) >= OBS_CLIP] = 0.0
+        return self._xp + innov @ self._MfT, y
+
+    def _commit(self, xpost: np.ndarray, act: np.ndarray, gap: np.ndarray) -> np.ndarray:
+        """Integrate the gap errors ``gap`` (B, n) [m], predict with ``act``; returns ``act``."""
+        self._integ = np.clip(self._integ + self.dt * gap, -self.int_limit, self.int_limit)
+        self._last = (xpost, self._fprev)
+        self.applied(act)
+        return act
+
+    def applied(self, action: np.ndarray) -> None:
+        """Predict the next state with the force the env applies for ``action``."""
+        xpost, fprev = self._last
+        applied = self.applied_force(action)
+        self._xp = xpost @ self._AT + fprev @ self._B0T + applied @ self._B1T
+        self._fprev = applied
+
+
+class LQGController(KalmanFeedback):
     """LQR state feedback with integral action on a Kalman estimate (LQG), one pod per row.
 
     See the module docstring for the design. Only the sensor observation and the controller's
@@ -518,44 +565,19 @@ class LQGController(Controller):
         self._Kx = np.ascontiguousarray(d.K[:, :ne].T)
         self._Kf = np.ascontiguousarray(d.K[:, ne:ne + n].T)
         self._Ki = np.ascontiguousarray(d.K[:, ne + n:].T)
-        self._AeT, self._Be0T, self._Be1T = d.Ae.T.copy(), d.Be0.T.copy(), d.Be1.T.copy()
+        self.n_est = ne
+        self._AT, self._B0T, self._B1T = d.Ae.T.copy(), d.Be0.T.copy(), d.Be1.T.copy()
         self._CeT, self._DeT, self._MfT = d.Ce.T.copy(), d.De.T.copy(), d.Mf.T.copy()
         self._yscale = np.r_[np.full(n, GAP_SCALE), np.full(n, BOGIE_ACC_SCALE),
                              BODY_ACC_SCALE, PITCH_RATE_SCALE]
         self._ycols = np.r_[np.arange(n), np.arange(2 * n, 3 * n + 2)]
         self.reset(1)
 
-    def _reset_rows(self, rows: np.ndarray) -> None:
-        B, n, ne = self._batch, self.n, self.design.n_est
-        if not hasattr(self, "_xp") or self._xp.shape[0] != B:
-            self._xp = np.zeros((B, ne))
-            self._fprev = np.zeros((B, n))
-            self._integ = np.zeros((B, n))
-            rows = np.ones(B, dtype=bool)
-        self._xp[rows] = 0.0
-        self._fprev[rows] = 0.0
-        self._integ[rows] = 0.0
-
     def _act(self, obs: np.ndarray) -> np.ndarray:
-        raw = obs[:, self._ycols].astype(float)
-        y = raw * self._yscale
-        e = y[:, :self.n]
-        innov = y - self._xp @ self._CeT - self._fprev @ self._DeT
-        innov[np.abs(raw) >= OBS_CLIP] = 0.0  # saturated sensor: no information
-        xpost = self._xp + innov @ self._MfT
+        xpost, y = self._update(obs)
         u = -(xpost @ self._Kx + self._fprev @ self._Kf + self._integ @ self._Ki)
         act = self.action_from_force(self.f_static + u)
-        self._integ = np.clip(self._integ + self.dt * e, -self.int_limit, self.int_limit)
-        self._last = (xpost, self._fprev)
-        self.applied(act)
-        return act
-
-    def applied(self, action: np.ndarray) -> None:
-        """Predict the next state with the force the env applies for ``action``."""
-        xpost, fprev = self._last
-        applied = self.applied_force(action)
-        self._xp = xpost @ self._AeT + fprev @ self._Be0T + applied @ self._Be1T
-        self._fprev = applied
+        return self._commit(xpost, act, y[:, :self.n])
 
 
 def lqg(env: gym.Env | VectorEnv) -> LQGController:

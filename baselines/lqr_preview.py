@@ -66,14 +66,14 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import VectorEnv
 
-from hyperloop_env.envs.core import GAP_SCALE, OBS_CLIP, EnvConfig
+from hyperloop_env.envs.core import GAP_SCALE, EnvConfig
 from hyperloop_env.params import ParameterError
 from hyperloop_env.pod import PodModel
 
-from .base import Controller
 from .lqg import (
     DEFAULT_MEAS_NOISE,
     TUNED_Q_INT,
+    KalmanFeedback,
     kalman_gains,
     newmark_discretisation,
     scaled_dlqr,
@@ -244,7 +244,7 @@ def design_preview(config: EnvConfig, *, q_gap: float = TUNED["q_gap"],
 _DESIGNS: dict = {}
 
 
-class PreviewController(Controller):
+class PreviewController(KalmanFeedback):
     """``lqr-preview``: preview LQ tracking on a Kalman estimate (module docstring).
 
     Requires ``action_mode="direct"``, ``obs_mode="sensors"``, ``preview="measured"`` and
@@ -295,7 +295,9 @@ class PreviewController(Controller):
         self._Kx = np.ascontiguousarray(d.K[:, :nxi].T)
         self._Kf = np.ascontiguousarray(d.K[:, nxi:nxi + n].T)
         self._Ki = np.ascontiguousarray(d.K[:, nxi + n:].T)
-        self._PhiT, self._GT, self._ET = d.Phi.T.copy(), d.G.T.copy(), d.E.T.copy()
+        self.n_est = nxi
+        self._AT, self._ET = d.Phi.T.copy(), d.E.T.copy()
+        self._B0T = self._B1T = d.G.T.copy()  # f_k and f_{k+1} enter alike: G (f_k + f_{k+1})
         self._CeT, self._DeT, self._MfT = d.Ce.T.copy(), d.De.T.copy(), d.Mf.T.copy()
         self._Wd, self._Wpast = self._feedforward(d.Kd, known, float(tail_ar))
         from hyperloop_env.envs.core import BODY_ACC_SCALE, BOGIE_ACC_SCALE, PITCH_RATE_SCALE
@@ -325,16 +327,6 @@ class PreviewController(Controller):
                 Wpast[i] = tail
         return Wd.reshape(n * max(P, 1), n), Wpast
 
-    def _reset_rows(self, rows: np.ndarray) -> None:
-        B, n = self._batch, self.n
-        if not hasattr(self, "_xp") or self._xp.shape[0] != B:
-            self._xp = np.zeros((B, self.design.n_xi))
-            self._fprev = np.zeros((B, n))
-            self._integ = np.zeros((B, n))
-            rows = np.ones(B, dtype=bool)
-        for arr in (self._xp, self._fprev, self._integ):
-            arr[rows] = 0.0
-
     def _act(self, obs: np.ndarray) -> np.ndarray:
         n, P = self.n, self.P
         Bn = obs.shape[0]
@@ -344,26 +336,11 @@ class PreviewController(Controller):
         rel[:, :, 0] = 0.0                              # s_i(k + j) - s_i(k), j = 0..P
         delta = np.diff(rel, axis=2) if P > 0 else np.zeros((Bn, n, 1))
         self._xp += delta_past @ self._ET               # the step's increment, now measured
-        raw = obs[:, self._ycols].astype(float)
-        y = raw * self._yscale
-        innov = y - self._xp @ self._CeT - self._fprev @ self._DeT
-        innov[np.abs(raw) >= OBS_CLIP] = 0.0           # saturated sensor: no information
-        xpost = self._xp + innov @ self._MfT
+        xpost, y = self._update(obs)
         u = -(xpost @ self._Kx + self._fprev @ self._Kf + self._integ @ self._Ki
               + delta.reshape(Bn, -1) @ self._Wd + delta_past @ self._Wpast)
         act = self.action_from_force(self.f_static + u)
-        self._integ = np.clip(self._integ + self.dt * y[:, :n], -self.int_limit,
-                              self.int_limit)
-        self._last = (xpost, self._fprev)
-        self.applied(act)
-        return act
-
-    def applied(self, action: np.ndarray) -> None:
-        """Predict the next state with the force the env applies for ``action``."""
-        xpost, fprev = self._last
-        applied = self.applied_force(action)
-        self._xp = xpost @ self._PhiT + (fprev + applied) @ self._GT
-        self._fprev = applied
+        return self._commit(xpost, act, y[:, :n])
 
 
 def preview_env_kwargs(lookahead: float = NOSE_LOOKAHEAD) -> dict:
