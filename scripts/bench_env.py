@@ -144,12 +144,15 @@ def main() -> None:
         envs = (make("Hyperloop-v0", n, mode_v0), make("HyperloopEMS-v0", n, mode_ems))
         steps = args.steps if n == 1 else args.steps // 2
         pairs = []
-        for _ in range(args.repeats):
+        # one pair unmeasured first: its first calls still pay one-off costs (the first
+        # single-env pair measured 0.61 against a median of 0.83 over nine)
+        for _ in range(args.repeats + 1):
             if ctl is None:
                 pairs.append(tuple(fixed_action_steps_per_s(e, steps) for e in envs))
             else:
                 pairs.append((pid_steps_per_s(envs[0], n, steps),
                               pid_steps_per_s(envs[1], n, steps, ctl)))
+        pairs = pairs[1:]
         v0_rate, ems_rate = med(p[0] for p in pairs), med(p[1] for p in pairs)
         ratio = med(p[1] / p[0] for p in pairs)
         ems[key] = {"ems": ems_rate, "v0": v0_rate, "ratio": ratio}

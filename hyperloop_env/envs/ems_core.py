@@ -195,26 +195,22 @@ class EMSCore(HyperloopCore):
         self._kernels[3](self.ems_state.current, self.i0, CURRENT_SCALE, OBS_CLIP,
                          obs.shape[1] - self.n, obs)
 
-    def _coil_info(self, rows) -> dict:
+    def _coil_info(self, info: dict, rows: int | slice) -> dict:
+        """Add the coil entries of pod ``rows`` (an index: floats; all: (B,) arrays) to
+        ``info`` in place (the single env calls it every step, so no intermediate dict)."""
         s = self.ems_state
+        info["coil_current_a"] = s.current[rows].copy()
+        info["coil_voltage_v"] = s.voltage[rows].copy()
         summary = s.summary[rows].T.copy() if isinstance(rows, slice) else s.summary[rows].tolist()
-        return {
-            "coil_current_a": s.current[rows].copy(),
-            "coil_voltage_v": s.voltage[rows].copy(),
-            "coil_power_w_per_t": summary[0],
-            "electrical_power_w_per_t": summary[1],
-            "voltage_limit_share": summary[2],
-        }
+        (info["coil_power_w_per_t"], info["electrical_power_w_per_t"],
+         info["voltage_limit_share"]) = summary
+        return info
 
     def batch_info(self, term_reasons, trunc_reasons) -> dict:
         """``Hyperloop-v0``'s info plus ``coil_current_a``, ``coil_voltage_v`` (B, n) and
         ``coil_power_w_per_t`` (R i^2), ``electrical_power_w_per_t`` (u i) [W per tonne of
         pod] and ``voltage_limit_share`` [-] (B,) over the last env step."""
-        info = super().batch_info(term_reasons, trunc_reasons)
-        info.update(self._coil_info(slice(None)))
-        return info
+        return self._coil_info(super().batch_info(term_reasons, trunc_reasons), slice(None))
 
     def info(self, b: int, term_reason, trunc_reason) -> dict:
-        info = super().info(b, term_reason, trunc_reason)
-        info.update(self._coil_info(b))
-        return info
+        return self._coil_info(super().info(b, term_reason, trunc_reason), b)
