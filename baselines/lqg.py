@@ -97,6 +97,16 @@ DEFAULT_MEAS_NOISE = (1e-5, 1e-2, 1e-3, 1e-5)
 #: ``TUNED_GAP_FACTOR * w_gap`` and the effort weight ``w_effort + TUNED_R_MARGIN``.
 TUNED_GAP_FACTOR = 2.0
 TUNED_R_MARGIN = 1.0
+
+
+def tuned_weights(config: EnvConfig, q_gap: float | None, q_acc: float | None,
+                  r: float | None) -> tuple[float, float, float]:
+    """Design weights ``(q_gap, q_acc, r)``: those given, else the tuned defaults from the
+    env's cost weights (``TUNED_GAP_FACTOR * w_gap``, ``w_acc``, ``w_effort +
+    TUNED_R_MARGIN``)."""
+    return (TUNED_GAP_FACTOR * config.w_gap if q_gap is None else float(q_gap),
+            config.w_acc if q_acc is None else float(q_acc),
+            config.w_effort + TUNED_R_MARGIN if r is None else float(r))
 TUNED_Q_INT = 0.1
 
 
@@ -329,9 +339,7 @@ def _design_lqg(config, *, q_gap, q_acc, r, q_int, surface_psd, surface_scale, f
     fs = int(cfg.frame_skip)
     dtc = h * fs
     fstat = np.asarray(cfg.static_forces, dtype=float)
-    q_gap = TUNED_GAP_FACTOR * cfg.w_gap if q_gap is None else float(q_gap)
-    q_acc = cfg.w_acc if q_acc is None else float(q_acc)
-    r = cfg.w_effort + TUNED_R_MARGIN if r is None else float(r)
+    q_gap, q_acc, r = tuned_weights(cfg, q_gap, q_acc, r)
     if not r > 0:
         raise ParameterError(f"r={r} is invalid: allowed range is > 0 (R must be positive "
                              "definite)")

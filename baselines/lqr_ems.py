@@ -89,7 +89,7 @@ from hyperloop_env.envs.ems_core import CURRENT_SCALE
 from hyperloop_env.params import ParameterError
 
 from .base import Controller
-from .lqg import TUNED_GAP_FACTOR, TUNED_Q_INT, TUNED_R_MARGIN, surface_model_continuous
+from .lqg import TUNED_Q_INT, surface_model_continuous, tuned_weights
 
 __all__ = ["EMSLQGController", "EMSLQGDesign", "design_lqr_ems", "force_rate_gain", "lqr_ems"]
 
@@ -208,9 +208,7 @@ def design_lqr_ems(config, q_gap: float | None = None, q_acc: float | None = Non
     cfg = config
     n = cfg.pod.n_bogies
     dt = float(cfg.dt * cfg.frame_skip)
-    q_gap = TUNED_GAP_FACTOR * cfg.w_gap if q_gap is None else float(q_gap)
-    q_acc = cfg.w_acc if q_acc is None else float(q_acc)
-    r = cfg.w_effort + TUNED_R_MARGIN if r is None else float(r)
+    q_gap, q_acc, r = tuned_weights(cfg, q_gap, q_acc, r)
     if not r_u > 0:
         raise ParameterError(f"r_u={r_u} is invalid: allowed range is > 0 (R must be positive "
                              "definite)")

@@ -50,7 +50,7 @@ from tqdm.auto import tqdm
 
 from hyperloop_env import metrics
 from hyperloop_env.envs import ENV_CLASSES
-from hyperloop_env.io import atomic_path, strict_json, write_json
+from hyperloop_env.io import atomic_path, save_figure, strict_json, write_json
 
 from .registry import controller_env_kwargs, make_controller
 
@@ -539,11 +539,7 @@ def plot_scorecard(path: Path, summary: dict) -> Path:
     if any(summary[n].get("non_causal_reference") for n in names):
         handles.append(Patch(facecolor="0.75", hatch="//", label="non-causal reference"))
     axes[0].legend(handles=handles, fontsize=8)
-    fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def format_table(summary: dict) -> str:

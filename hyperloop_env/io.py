@@ -59,6 +59,18 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         raise
 
 
+def save_figure(fig: Any, path: str | Path, dpi: int = 110) -> Path:
+    """Lay out a matplotlib figure, write it as PNG atomically (:func:`atomic_path`, parent
+    folders made) and close it; returns ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format="png")
+    plt.close(fig)
+    return Path(path)
+
+
 def write_json(path: str | Path, obj: Any) -> Path:
     """Write ``obj`` as indented strict JSON atomically (:func:`atomic_path`)."""
     with atomic_path(path) as tmp:

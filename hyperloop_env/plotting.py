@@ -15,14 +15,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from .analysis import amplitude_spectrum, steady_mask
+from .io import save_figure
 from .simulator import SimulationResult
 
 
 def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=120)
 
 
 def _time_plot(path: Path, t, series: dict, ylabel: str, title: str) -> Path:

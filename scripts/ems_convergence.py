@@ -25,6 +25,7 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_
 
 from baselines.ems_studies import COMPARED, cascade_vs_ideal, write_rows_csv  # noqa: E402
 from hyperloop_cli.benchmark import parse_seeds  # noqa: E402
+from hyperloop_env.io import save_figure  # noqa: E402
 
 FACTORS = (1.0, 2.0, 4.0, 10.0, 30.0)
 PATHS = {
@@ -56,9 +57,7 @@ def plot(path, rows) -> None:
     axes[0].set_ylabel("|cascade / ideal actuator - 1|")
     axes[0].legend(fontsize=8)
     fig.suptitle("HyperloopEMS-v0 cascade vs the same PID on the ideal force actuator", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
 
 
 def main() -> None:

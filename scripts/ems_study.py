@@ -36,7 +36,7 @@ from baselines.ems_studies import COMPARED, magnet_sweep, write_rows_csv  # noqa
 from baselines.scorecard import complete_mean, run_controller  # noqa: E402
 from hyperloop_cli.benchmark import parse_seeds  # noqa: E402
 from hyperloop_env.electromagnet import BASELINE_ELECTROMAGNET as EM  # noqa: E402
-from hyperloop_env.io import write_json  # noqa: E402
+from hyperloop_env.io import save_figure, write_json  # noqa: E402
 
 CONTROLLERS = ("cascade", "lqr-ems")
 IDEAL = {"cascade": "pid-retuned", "lqr-ems": "lqr"}
@@ -149,9 +149,7 @@ def plot(path: Path, done: dict) -> None:
     axes[0].legend(fontsize=8)
     fig.suptitle("HyperloopEMS-v0: cost of the real magnet (dotted: baseline; red: episodes "
                  "terminated there, not plotted)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
     print("written", path)
 
 

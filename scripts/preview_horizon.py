@@ -40,7 +40,7 @@ from tqdm.auto import tqdm  # noqa: E402
 from baselines.bound import cached_bound, episode_profile  # noqa: E402
 from baselines.lqr_preview import PreviewController  # noqa: E402
 from baselines.scorecard import run_controller  # noqa: E402
-from hyperloop_env.io import atomic_path  # noqa: E402
+from hyperloop_env.io import atomic_path, save_figure  # noqa: E402
 
 HORIZONS_MS = (0, 3, 10, 30, 50, 100, 200)
 SPEED = 300.0
@@ -228,10 +228,7 @@ def _figure(out: Path, curves: dict, lqr: np.ndarray, bound: np.ndarray) -> None
     ax.set_title(f"What preview is worth (300 m/s, {len(lqr)} seeds, mean +- std)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    with atomic_path(out / "preview_horizon.png") as tmp:
-        fig.savefig(tmp, format="png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "preview_horizon.png", dpi=120)
 
 
 if __name__ == "__main__":

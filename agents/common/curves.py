@@ -103,6 +103,8 @@ def _draw(run: dict, seeds: list[int], main: tuple[np.ndarray, np.ndarray],
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from hyperloop_env.io import save_figure
+
     env, residual = run["env"], run.get("residual")
     base = residual["base"] if residual else None
     hold = int(residual.get("hold", 1)) if residual else 1
@@ -143,10 +145,7 @@ def _draw(run: dict, seeds: list[int], main: tuple[np.ndarray, np.ndarray],
     for a in axes[0]:
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    save_figure(fig, out, dpi=110)
     (out.with_suffix(".json")).write_text(json.dumps(
         {"curves": curves, "levels": levels, "residual_base": base}, indent=2))
     return out

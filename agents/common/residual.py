@@ -43,6 +43,10 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvWrapper
 
 from baselines.base import Controller
 
+#: Registry names that cannot be a residual's base: the non-causal reference and the shipped
+#: learned policies.
+NOT_A_BASE = ("bound", "bound-replay", "ppo", "ppo-v0")
+
 #: Longest decision interval [env steps] (100 ms at the 1 ms step: well below an episode).
 MAX_HOLD = 100
 
@@ -65,9 +69,8 @@ def check_residual(spec: Any, env_kwargs: dict[str, Any], where: str = "residual
                          "(a controller name), scale (a number in (0, 2]) and hold (env steps "
                          "per decision)")
     base = spec["base"]
-    names = registry.available()
-    if base not in names or base in ("bound", "bound-replay", "ppo"):
-        allowed = [n for n in names if n not in ("bound", "bound-replay", "ppo")]
+    allowed = [n for n in registry.available() if n not in NOT_A_BASE]
+    if base not in allowed:
         raise ValueError(f"{where}.base={base!r} is invalid: allowed is a causal registry "
                          f"controller, one of {allowed}")
     scale = spec.get("scale", 0.25)
@@ -150,11 +153,6 @@ class ResidualVecEnv(VecEnvWrapper):
         self._obs: np.ndarray | None = None
         self._starts = np.ones(self.num_envs, dtype=bool)
         self._held = np.zeros((self.num_envs, venv.action_space.shape[0]), dtype=np.float32)
-
-    @property
-    def config(self) -> Any:
-        """The wrapped env's configuration (what :func:`baselines.base.env_config` reads)."""
-        return self.venv.config
 
     def reset(self) -> np.ndarray:
         obs = self.venv.reset()

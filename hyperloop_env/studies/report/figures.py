@@ -12,16 +12,14 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ...analysis import amplitude_spectrum
+from ...io import save_figure
 from ...params import BASELINE_POD, BASELINE_RUN, BASELINE_TUBE
 from .data import Data, as_float
 
 
 # ===================================================================================== figures
 def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 class Figures:
