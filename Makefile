@@ -6,7 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test test-slow test-wheel lint bench curve clean
+.PHONY: run test test-slow test-wheel lint bench curve clean clean-jit
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -36,5 +36,10 @@ bench: $(STAMP)
 curve: $(STAMP)
 	$(BIN)/hyperloop curve --out docs/figures/ppo_training_curve.png
 
-clean:
+# Numba's disk cache keys a kernel on its own source file only: after a change to a function
+# it calls from another file (a pull, a branch switch), drop the cache or the old code runs
+clean-jit:
+	find hyperloop_env baselines agents -name '*.nbi' -delete -o -name '*.nbc' -delete
+
+clean: clean-jit
 	rm -rf $(VENV) build *.egg-info

@@ -16,6 +16,14 @@ from numba import njit
 #: (so runs are bit-for-bit reproducible), GIL released.
 NJIT_OPTIONS = {"cache": True, "fastmath": False, "nogil": True}
 
+#: :data:`NJIT_OPTIONS` with NumPy's error model, for the electromagnet's kernels, whose loops
+#: over the bogies must vectorise: a division by zero gives inf or nan instead of Python's
+#: checked ``ZeroDivisionError`` branch, which stops LLVM's loop vectoriser. The arithmetic is
+#: the same IEEE arithmetic, so results are bit for bit those of :data:`NJIT_OPTIONS` (no
+#: division in these kernels can meet a zero: gaps are clamped positive, c, R, h > 0). Not
+#: used for the ``Hyperloop-v0`` kernels: there it made the env step about 12 % slower.
+VECTOR_NJIT_OPTIONS = {**NJIT_OPTIONS, "error_model": "numpy"}
+
 
 @njit(**NJIT_OPTIONS)
 def band_matvec2(

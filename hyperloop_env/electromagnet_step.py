@@ -9,8 +9,9 @@ thesis fig. 2.5). The magnet's electrical state slots into that order:
    :func:`hyperloop_env.timestep.predict_gap_errors`, which also takes the guideway surface
    at :math:`t_{k+1}`; local error :math:`O(\Delta t^3)` for both).
 2. Advance the flux linkage over :math:`(t_k, t_{k+1}]` with the command held
-   (:func:`coil_advance` in ``n_sub`` substeps; :func:`coil_step`, :func:`current_loop_step`
-   are its one-substep forms), the coil's resistive term at the step's mean gap
+   (:func:`coil_advance_rows` for the n coils of a pod in ``n_sub`` substeps;
+   :func:`coil_advance` for one coil; :func:`coil_step`, :func:`current_loop_step` its
+   one-substep forms), the coil's resistive term at the step's mean gap
    :math:`\bar g = (g_k + g^*)/2`.
 3. The force for the Newmark step is :math:`F_{k+1} = F(\lambda_{k+1}, g^*)`; the current
    reported after the mechanical step is :math:`\lambda_{k+1} / L(g_{k+1})` with the gap
@@ -67,6 +68,16 @@ baseline) and, in the current modes, through the current the PI loop measures. A
 exponential integrator was not chosen: it is exact only for a fixed gap and would lose
 that exactness, and its order advantage, as soon as the gap moves.
 
+Vectorised over the coils
+-------------------------
+:func:`coil_advance_rows` runs the substeps outermost and the coils innermost, with
+selects in place of branches, and this module (with :mod:`hyperloop_env.envs.ems_step`) is
+compiled with NumPy's error model (:data:`hyperloop_env.banded.VECTOR_NJIT_OPTIONS`), so
+that LLVM vectorises the loop over the coils. Each coil's arithmetic is the scalar
+scheme's, operation for operation (no reassociation, no fused multiply-add), so a pod's
+coils give bit for bit what one coil at a time gives (``tests/test_electromagnet.py``); the
+single-coil forms are the same function on arrays of one.
+
 Voltage, chopper and current limit
 ----------------------------------
 The modelled supply is a two-quadrant (asymmetric half-bridge) chopper, as used for
@@ -117,16 +128,21 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numpy as np
 from numba import njit
 
-from .electromagnet import ElectromagnetParams, inductance_law
+from .banded import VECTOR_NJIT_OPTIONS
+from .electromagnet import ElectromagnetParams
 from .validation import positive_float
 
 __all__ = [
+    "COIL_WORK_ROWS",
     "CoilOperator",
+    "CoilRows",
     "CoilState",
     "CurrentLoopGains",
     "coil_advance",
+    "coil_advance_rows",
     "coil_current",
     "coil_force",
     "coil_operator",
@@ -137,12 +153,7 @@ __all__ = [
     "predict_gap",
 ]
 
-_NJIT = {"cache": True, "fastmath": False, "nogil": True}
-
-_inductance = njit(**_NJIT)(inductance_law)
-
-
-@njit(**_NJIT)
+@njit(**VECTOR_NJIT_OPTIONS)
 def _inverse_inductance(c, leakage, gap):
     """1 / L(g) = g / (c + L_sigma g) [1/H], one division."""
     return gap / (c + leakage * gap)
@@ -191,6 +202,31 @@ class CoilState(NamedTuple):
 
     flux: float
     integral: float
+
+
+class CoilRows(NamedTuple):
+    """State and step records of n coils, all arrays (n,) (:func:`coil_advance_rows`).
+
+    Attributes
+    ----------
+    flux : flux linkage lambda [Wb].
+    integral : integral of the inner PI loop's current error [A s].
+    voltage : mean applied coil voltage over the step [V] (added to).
+    energy : electrical energy drawn [J] (added to).
+    loss : resistive loss [J] (added to).
+    at_limit : share of the substeps at the voltage limit [-] (added to).
+    """
+
+    flux: np.ndarray
+    integral: np.ndarray
+    voltage: np.ndarray
+    energy: np.ndarray
+    loss: np.ndarray
+    at_limit: np.ndarray
+
+
+#: rows of the ``work`` array of :func:`coil_advance_rows`
+COIL_WORK_ROWS = 9
 
 
 class CurrentLoopGains(NamedTuple):
@@ -257,55 +293,19 @@ def current_loop_bandwidth_hz(params: ElectromagnetParams, gains: CurrentLoopGai
     return 0.5 * (lo + hi) / (2.0 * math.pi)
 
 
-@njit(**_NJIT)
-def _trapezoid(op, flux, q, damp, inv_l_b, voltage):
-    """The trapezoidal coil step on numbers: ``q = R h / (2 L(g_m))``, ``damp = 1 / (1 + q)``.
-
-    ``inv_l_b`` is 1/L at the step's end gap, for the chopper's current limits. Returns
-    ``(flux, applied)``: see :func:`coil_step`. Only multiplications depend on ``flux``.
-    """
-    vmax = op.voltage_max
-    u = voltage
-    if u > vmax:
-        u = vmax
-    elif u < -vmax:
-        u = -vmax
-    h = op.dt
-    carry = flux * (1.0 - q)
-    new = (carry + h * u) * damp
-    applied = u
-    if new < 0.0 or new * inv_l_b > op.current_max:
-        new = 0.0 if new < 0.0 else op.current_max / inv_l_b
-        applied = (new * (1.0 + q) - carry) / h
-    return new, applied
-
-
-@njit(**_NJIT)
-def _pi_command(op, gains, integral, e):
-    """PI output on the current error ``e`` with conditional integration: ``(u, integral, sat)``."""
-    new = integral + op.dt * e
-    u = gains.kp * e + gains.ki * new
-    vmax = op.voltage_max
-    saturated = u > vmax or u < -vmax
-    if (u > vmax and e > 0.0) or (u < -vmax and e < 0.0):
-        new = integral
-        u = gains.kp * e + gains.ki * new
-    return u, new, saturated
-
-
-@njit(**_NJIT)
+@njit(**VECTOR_NJIT_OPTIONS)
 def predict_gap(gap, gap_rate, gap_acc, dt):
     """Gap [m] at ``t + dt`` from the gap, its rate and acceleration at ``t`` (Taylor)."""
     return gap + dt * gap_rate + 0.5 * dt * dt * gap_acc
 
 
-@njit(**_NJIT)
+@njit(**VECTOR_NJIT_OPTIONS)
 def coil_current(op, state, gap):
     """Coil current i = lambda / L(g) [A]."""
     return state.flux * _inverse_inductance(op.inductance_coefficient, op.leakage, gap)
 
 
-@njit(**_NJIT)
+@njit(**VECTOR_NJIT_OPTIONS)
 def coil_force(op, state, gap):
     """Magnet attraction [N] at the state's flux linkage and ``gap`` [m].
 
@@ -316,7 +316,7 @@ def coil_force(op, state, gap):
     return op.force_constant * r * r
 
 
-@njit(**_NJIT)
+@njit(**VECTOR_NJIT_OPTIONS)
 def coil_step(op, state, gap, gap_next, voltage):
     """One trapezoidal step of the coil with the voltage held; returns ``(state, applied)``.
 
@@ -346,7 +346,7 @@ def coil_step(op, state, gap, gap_next, voltage):
     return st, u
 
 
-@njit(**_NJIT)
+@njit(**VECTOR_NJIT_OPTIONS)
 def current_loop_step(op, gains, state, gap, gap_next, current_ref):
     """One step of the inner PI current loop and the coil; returns ``(state, applied, saturated)``.
 
@@ -360,16 +360,25 @@ def current_loop_step(op, gains, state, gap, gap_next, current_ref):
     return st, u, sat > 0.0
 
 
-@njit(**_NJIT)
+@njit(**VECTOR_NJIT_OPTIONS)
 def coil_advance(op, gains, state, gap, gap_next, command, n_sub, current_mode):
-    r"""Advance the coil over one mechanical step in ``n_sub`` electrical steps of ``op.dt``.
+    r"""Advance one coil over one mechanical step in ``n_sub`` electrical steps of ``op.dt``.
 
-    The coil's resistive term, and with it the power and loss sums, take the gap at its
-    mean over the step, :math:`\bar g = (g_k + g_{k+1})/2` (module docstring: this books
-    the magnet's work exactly as the Newmark step does). The current the electronics
-    measure, for the PI loop and the chopper's limits, is taken at the gap moving linearly
-    from ``gap`` to ``gap_next`` across the substeps. ``command`` is the coil voltage [V]
-    (``current_mode`` False) or the current reference [A] of the PI loop (True).
+    :func:`coil_advance_rows` for a single coil (same arithmetic, bit for bit).
+
+    Parameters
+    ----------
+    op : CoilOperator
+    gains : CurrentLoopGains
+        Inner PI loop (unused in voltage mode).
+    state : CoilState
+        At the start of the step.
+    gap, gap_next : float
+        Gap [m] at the start and at the end of the step.
+    command : float
+        Coil voltage [V] (``current_mode`` False) or current reference [A] (True).
+    n_sub : int
+    current_mode : bool
 
     Returns
     -------
@@ -377,39 +386,122 @@ def coil_advance(op, gains, state, gap, gap_next, command, n_sub, current_mode):
     voltage : float
         Mean applied coil voltage over the step [V].
     energy : float
-        Electrical energy drawn [J], the sum of ``u h (i_a + i_b)/2`` over the substeps.
+        Electrical energy drawn [J].
     loss : float
-        Resistive loss [J], the sum of ``R h ((i_a + i_b)/2)^2``, the dissipation the
-        trapezoidal rule books (both with ``i = lambda / L(g_bar)``).
+        Resistive loss [J].
     at_limit : float
         Fraction of the substeps whose voltage command hit +-V_max [-].
     """
-    u_sum = 0.0
-    energy = 0.0
-    loss = 0.0
-    n_sat = 0
-    c, leak, h = op.inductance_coefficient, op.leakage, op.dt
-    inv_lm = _inverse_inductance(c, leak, 0.5 * (gap + gap_next))
-    q = 0.5 * h * op.resistance * inv_lm
-    damp = 1.0 / (1.0 + q)
-    half_loss = 0.25 * op.resistance * h * inv_lm * inv_lm  # R h (inv_lm / 2)^2
-    flux, integral = state.flux, state.integral
-    i_meas = flux * _inverse_inductance(c, leak, gap)
+    rows = CoilRows(np.array([state.flux]), np.array([state.integral]), np.zeros(1),
+                    np.zeros(1), np.zeros(1), np.zeros(1))
+    coil_advance_rows(op, gains, rows, np.array([gap]), np.array([gap_next]),
+                      np.array([command]), n_sub, current_mode, np.empty((COIL_WORK_ROWS, 1)))
+    return (CoilState(rows.flux[0], rows.integral[0]), rows.voltage[0], rows.energy[0],
+            rows.loss[0], rows.at_limit[0])
+
+
+@njit(**VECTOR_NJIT_OPTIONS)
+def coil_advance_rows(op, gains, rows, gap, gap_next, command, n_sub, current_mode, work):
+    r"""Advance n coils over one mechanical step in ``n_sub`` electrical steps of ``op.dt``.
+
+    The coil's resistive term, and with it the power and loss sums, take the gap at its
+    mean over the step, :math:`\bar g = (g_k + g_{k+1})/2` (module docstring: this books
+    the magnet's work exactly as the Newmark step does). The current the electronics
+    measure, for the PI loop and the chopper's limits, is taken at the gap moving linearly
+    from ``gap`` to ``gap_next`` across the substeps. Each substep:
+
+    * current mode: the PI loop on ``e = i_ref - i`` (:func:`current_loop_step`), with
+      conditional integration; voltage mode: the command as given;
+    * the voltage clipped to +-V_max, the trapezoidal flux update, and the chopper's
+      limits ``0 <= i <= i_max`` at the substep's end gap, the voltage the coil then saw
+      recovered from the same trapezoidal relation (:func:`coil_step`).
+
+    The loop over the coils runs innermost and without branches (selects), so that it
+    vectorises; the module is compiled with NumPy's error model (no Python zero-division
+    checks, which would stop that). Every coil's arithmetic is the scalar scheme's, operation
+    for operation.
+
+    Parameters
+    ----------
+    op : CoilOperator
+    gains : CurrentLoopGains
+        Inner PI loop (unused in voltage mode).
+    rows : CoilRows
+        Arrays (n,): ``flux`` [Wb] and ``integral`` [A s] are advanced in place; the step's
+        mean applied ``voltage`` [V], drawn ``energy`` [J] (the sum of ``u h (i_a + i_b)/2``),
+        resistive ``loss`` [J] (the sum of ``R h ((i_a + i_b)/2)^2``, the dissipation the
+        trapezoidal rule books; both with ``i = lambda / L(g_bar)``) and the share of
+        substeps at the voltage limit ``at_limit`` [-] are **added** to the other four.
+    gap, gap_next : ndarray, shape (n,)
+        Gap [m] at the start and at the end of the step.
+    command : ndarray, shape (n,)
+        Coil voltage [V] (``current_mode`` False) or current reference [A] (True).
+    n_sub : int
+        Substeps (``op.dt`` is the substep length).
+    current_mode : bool
+    work : ndarray, shape (COIL_WORK_ROWS, n)
+        Scratch.
+    """
+    c, leak, h, res = op.inductance_coefficient, op.leakage, op.dt, op.resistance
+    vmax, imax = op.voltage_max, op.current_max
+    kp, ki = gains.kp, gains.ki
+    flux, integral = rows.flux, rows.integral
+    n = flux.shape[0]
+    inv_lm, qs, damps, half_loss, i_meas = work[0], work[1], work[2], work[3], work[4]
+    u_sum, e_sum, l_sum, n_sat = work[5], work[6], work[7], work[8]
+    for i in range(n):
+        il = _inverse_inductance(c, leak, 0.5 * (gap[i] + gap_next[i]))
+        inv_lm[i] = il
+        q = 0.5 * h * res * il
+        qs[i] = q
+        damps[i] = 1.0 / (1.0 + q)
+        half_loss[i] = 0.25 * res * h * il * il  # R h (inv_lm / 2)^2
+        i_meas[i] = flux[i] * _inverse_inductance(c, leak, gap[i])
+        u_sum[i] = 0.0
+        e_sum[i] = 0.0
+        l_sum[i] = 0.0
+        n_sat[i] = 0.0
     for j in range(n_sub):
-        inv_l = _inverse_inductance(c, leak, gap + (gap_next - gap) * ((j + 1) / n_sub))
-        if current_mode:
-            cmd, integral, sat = _pi_command(op, gains, integral, command - i_meas)
-        else:
-            cmd = command
-            sat = command >= op.voltage_max or command <= -op.voltage_max
-        if sat:
-            n_sat += 1
-        new, u = _trapezoid(op, flux, q, damp, inv_l, cmd)
-        s2 = flux + new  # 2 lambda_bar
-        u_sum += u
-        energy += u * h * 0.5 * inv_lm * s2
-        loss += half_loss * s2 * s2
-        flux = new
-        i_meas = flux * inv_l
-    state = CoilState(flux, integral)
-    return state, u_sum / n_sub, energy, loss, n_sat / n_sub
+        frac = (j + 1) / n_sub
+        for i in range(n):
+            g0 = gap[i]
+            inv_l = _inverse_inductance(c, leak, g0 + (gap_next[i] - g0) * frac)
+            # current mode: PI with conditional integration (anti-windup); both modes are
+            # computed and one selected, so that the loop has no branch
+            cmd = command[i]
+            e = cmd - i_meas[i]
+            held = integral[i]
+            moved = held + h * e
+            u = kp * e + ki * moved
+            high = u > vmax
+            low = u < -vmax
+            wind = (high & (e > 0.0)) | (low & (e < 0.0))
+            integ = held if wind else moved
+            integral[i] = integ if current_mode else held
+            u = kp * e + ki * integ if current_mode else cmd
+            sat = (high | low) if current_mode else ((cmd >= vmax) | (cmd <= -vmax))
+            n_sat[i] += 1.0 if sat else 0.0
+            u = vmax if u > vmax else u
+            u = -vmax if u < -vmax else u
+            f = flux[i]
+            q = qs[i]
+            carry = f * (1.0 - q)
+            new = (carry + h * u) * damps[i]
+            below = new < 0.0
+            above = new * inv_l > imax
+            cap = imax / inv_l
+            limited = below | above
+            new = 0.0 if below else (cap if above else new)
+            seen = (new * (1.0 + q) - carry) / h  # the voltage the limited coil saw
+            u = seen if limited else u
+            s2 = f + new  # 2 lambda_bar
+            u_sum[i] += u
+            e_sum[i] += u * h * 0.5 * inv_lm[i] * s2
+            l_sum[i] += half_loss[i] * s2 * s2
+            flux[i] = new
+            i_meas[i] = new * inv_l
+    for i in range(n):
+        rows.voltage[i] += u_sum[i] / n_sub
+        rows.energy[i] += e_sum[i]
+        rows.loss[i] += l_sum[i]
+        rows.at_limit[i] += n_sat[i] / n_sub

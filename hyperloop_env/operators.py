@@ -211,6 +211,9 @@ class Scratch(NamedTuple):
     pod_work : ndarray, shape (n + 2,)
     dofs : ndarray of int64, shape (4,)
     weights : ndarray, shape (4,)
+    surface : ndarray, shape (n,)
+        Guideway irregularity under each bogie at the step's end time [m]
+        (:func:`~hyperloop_env.timestep.surface_ahead`).
     """
 
     load_dofs: np.ndarray
@@ -219,13 +222,14 @@ class Scratch(NamedTuple):
     pod_work: np.ndarray
     dofs: np.ndarray
     weights: np.ndarray
+    surface: np.ndarray
 
     @classmethod
     def zeros(cls, n_bogies: int, n_free: int) -> Scratch:
         """Work arrays for ``n_bogies`` bogies on a tube of ``n_free`` DOFs."""
         return cls(np.zeros((n_bogies, 4), dtype=np.int64), np.zeros((n_bogies, 4)),
                    np.zeros((3, n_free)), np.zeros(n_bogies + 2), np.zeros(4, dtype=np.int64),
-                   np.zeros(4))
+                   np.zeros(4), np.zeros(n_bogies))
 
 
 class PIDState(NamedTuple):

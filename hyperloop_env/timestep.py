@@ -35,7 +35,7 @@ from .operators import (
 
 __all__ = ["NJIT_OPTIONS", "batch_step", "batch_step_one", "bogie_gaps", "coupled_step",
            "interp_uniform", "moving_force_loop", "pid_update", "pod_step", "predict_gap_errors",
-           "run_pid_loop", "shape_at", "specialize", "tube_step"]
+           "run_pid_loop", "shape_at", "specialize", "surface_ahead", "tube_step"]
 
 
 @njit(**NJIT_OPTIONS)
@@ -403,10 +403,31 @@ def moving_force_loop(
 
 
 @njit(**NJIT_OPTIONS)
+def surface_ahead(op: BatchOperator, state: BatchState, b: int, out: np.ndarray) -> None:
+    """Guideway irregularity [m] under pod ``b``'s bogies at t + dt into ``out`` (n,).
+
+    The pod's speed is fixed, so where its bogies will be is known before the step: the EMS
+    step looks the surface up once, for its gap prediction (:func:`predict_gap_errors`) and
+    for :func:`batch_step_one` (``surface_known=True``), which otherwise looks it up itself.
+    """
+    step = op.step
+    offsets = step.pod.offsets
+    xc = step.x_start + step.speed * step.dt * (state.steps[b] + 1)
+    profile = state.profiles[b]
+    for i in range(offsets.shape[0]):
+        out[i] = interp_uniform(op.profile_x0, op.profile_dx, profile, xc + offsets[i])
+
+
+@njit(**NJIT_OPTIONS)
 def batch_step_one(
-    op: BatchOperator, state: BatchState, scratch: Scratch, b: int, forces_b: np.ndarray
+    op: BatchOperator, state: BatchState, scratch: Scratch, b: int, forces_b: np.ndarray,
+    surface_known: bool = False
 ) -> None:
     """Advance pod ``b`` of a batch one step with magnet forces ``forces_b`` (n,), in place.
+
+    ``surface_known``: ``scratch.surface`` already holds the irregularity under the bogies
+    at t + dt (:func:`surface_ahead`, which the EMS step calls for its gap prediction);
+    otherwise it is looked up here.
 
     ``op`` is a BatchOperator, ``state`` a BatchState. Pod ``b`` is at step ``steps[b]``
     (incremented here); its body centre is at ``x_start + speed dt steps[b]`` (global) and
@@ -448,6 +469,7 @@ def batch_step_one(
     e_out = state.gap_error
     z = state.z
     profile = state.profiles[b]
+    surface = scratch.surface
     for i in range(nb):
         xg = xc + offsets[i]
         shape_at(geom, xg - origin, dofs, wts)
@@ -455,12 +477,15 @@ def batch_step_one(
         for q in range(4):
             w += wts[q] * u[b, dofs[q]]
         w_out[b, i] = w
-        e_out[b, i] = z[b, i] - w - interp_uniform(op.profile_x0, op.profile_dx, profile, xg)
+        r = (surface[i] if surface_known
+             else interp_uniform(op.profile_x0, op.profile_dx, profile, xg))
+        e_out[b, i] = z[b, i] - w - r
 
 
 @njit(**NJIT_OPTIONS)
 def predict_gap_errors(
-    op: BatchOperator, state: BatchState, b: int, w_prev: np.ndarray, e_out: np.ndarray
+    op: BatchOperator, state: BatchState, b: int, w_prev: np.ndarray, surface: np.ndarray,
+    e_out: np.ndarray
 ) -> None:
     r"""Gap errors [m] of pod ``b``'s bogies at ``t + dt``, predicted before its step (n,).
 
@@ -473,24 +498,19 @@ def predict_gap_errors(
       :math:`\tfrac14 \Delta t^2 (\ddot z_{k+1} - \ddot z_k)`);
     * the tube's deflection under the moving bogie, smooth in time: extrapolated linearly,
       :math:`w^* = 2 w_k - w_{k-1}`;
-    * the surface irregularity: exact, looked up at the bogies' positions at ``t + dt``
-      (the pod's speed is fixed). The profile is linear between grid points 0.1 m apart
-      (0.3 m per step at 300 m/s), so it is the term that must not be extrapolated.
+    * the surface irregularity: exact, ``surface`` (n,) from :func:`surface_ahead` (the
+      pod's speed is fixed). The profile is linear between grid points 0.1 m apart (0.3 m
+      per step at 300 m/s), so it is the term that must not be extrapolated.
 
     ``w_prev`` (n,) holds :math:`w_{k-1}` and is overwritten with :math:`w_k`
     (``state.tube_under_bogie[b]``); nothing else is changed.
     """
-    step = op.step
-    offsets = step.pod.offsets
-    h = step.dt
+    h = op.step.dt
     hh = 0.5 * h * h
-    xc = step.x_start + step.speed * h * (state.steps[b] + 1)
-    profile = state.profiles[b]
-    for i in range(offsets.shape[0]):
+    for i in range(e_out.shape[0]):
         w = state.tube_under_bogie[b, i]
         z = state.z[b, i] + h * state.zd[b, i] + hh * state.zdd[b, i]
-        r = interp_uniform(op.profile_x0, op.profile_dx, profile, xc + offsets[i])
-        e_out[i] = z - (2.0 * w - w_prev[i]) - r
+        e_out[i] = z - (2.0 * w - w_prev[i]) - surface[i]
         w_prev[i] = w
 
 

@@ -1,6 +1,7 @@
 """Speed of ``Hyperloop-v0`` (and ``HyperloopEMS-v0``) and the accuracy of the moving tube window.
 
-Run: ``python scripts/bench_env.py [--repeats 5] [--json out/bench_env.json]``. Prints
+Run: ``python scripts/bench_env.py [--repeats 5] [--pairs 11] [--json out/bench_env.json]``.
+Prints
 
 * single env steps/s from ``gymnasium.utils.performance.benchmark_step`` (random actions,
   resets included) and with the retuned PID driving (no resets), median over repeats;
@@ -8,9 +9,10 @@ Run: ``python scripts/bench_env.py [--repeats 5] [--json out/bench_env.json]``. 
   end within ~50 steps, so resets dominate) and the env alone (residual mode with a zero
   residual: the base PID runs inside the compiled step, no Python controller);
 * ``HyperloopEMS-v0`` in the same run: the env alone (residual mode, zero residual: the base
-  PID, the inverse force law and the 100 Hz PI current loop with 10 coil substeps run in the
+  PID, the inverse force law and the 100 Hz PI current loop with 4 coil substeps run in the
   compiled step) single and 16 batched, and the ``cascade`` controller driving, each as a
-  ratio to the same case of ``Hyperloop-v0`` (target >= 80 %);
+  ratio to the same case of ``Hyperloop-v0`` (target >= 80 %): ``--pairs`` back-to-back
+  pairs, the median of their ratios and its interquartile range;
 * the scorecard metrics of the PID controllers with the 6-span window and with the full tube,
   and their relative difference (the check that the reduced tube is faithful).
 
@@ -75,10 +77,16 @@ def random_steps_per_s(venv, steps: int) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--pairs", type=int, default=11,
+                    help="interleaved v0/EMS pairs per HyperloopEMS-v0 case")
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--json", default="out/bench_env.json")
     args = ap.parse_args()
+    for name in ("repeats", "pairs", "steps", "seeds"):
+        if getattr(args, name) < 1:
+            ap.error(f"argument --{name}: {getattr(args, name)} is invalid: allowed is an "
+                     "integer >= 1")
     med = statistics.median
     res: dict = {}
 
@@ -139,14 +147,15 @@ def main() -> None:
               "current", cascade)]
     ems = {}
     print(f"\n{'HyperloopEMS-v0 vs Hyperloop-v0 (this run)':46s} {'EMS':>10s} {'v0':>10s} "
-          f"{'ratio':>7s}  (medians; median of the interleaved pair ratios)")
+          f"{'ratio':>7s}  {'IQR':>13s}  (medians; the ratio is the median of "
+          f"{args.pairs} back-to-back pairs)")
     for key, label, n, mode_v0, mode_ems, ctl in cases:
         envs = (make("Hyperloop-v0", n, mode_v0), make("HyperloopEMS-v0", n, mode_ems))
         steps = args.steps if n == 1 else args.steps // 2
         pairs = []
         # one pair unmeasured first: its first calls still pay one-off costs (the first
         # single-env pair measured 0.61 against a median of 0.83 over nine)
-        for _ in range(args.repeats + 1):
+        for _ in range(args.pairs + 1):
             if ctl is None:
                 pairs.append(tuple(fixed_action_steps_per_s(e, steps) for e in envs))
             else:
@@ -154,9 +163,12 @@ def main() -> None:
                               pid_steps_per_s(envs[1], n, steps, ctl)))
         pairs = pairs[1:]
         v0_rate, ems_rate = med(p[0] for p in pairs), med(p[1] for p in pairs)
-        ratio = med(p[1] / p[0] for p in pairs)
-        ems[key] = {"ems": ems_rate, "v0": v0_rate, "ratio": ratio}
-        print(f"{label:46s} {ems_rate:10.0f} {v0_rate:10.0f} {ratio:7.1%}")
+        ratios = [p[1] / p[0] for p in pairs]
+        ratio = med(ratios)
+        q1, _, q3 = statistics.quantiles(ratios, n=4) if len(ratios) > 1 else (ratio,) * 3
+        ems[key] = {"ems": ems_rate, "v0": v0_rate, "ratio": ratio, "ratio_iqr": [q1, q3],
+                    "pairs": len(pairs)}
+        print(f"{label:46s} {ems_rate:10.0f} {v0_rate:10.0f} {ratio:7.1%}  {q1:6.1%}-{q3:6.1%}")
     res["ems_vs_v0"] = ems
 
     seeds = list(range(1000, 1000 + args.seeds))

@@ -30,7 +30,11 @@ from hyperloop_env.electromagnet import (
     magnetic_energy,
 )
 from hyperloop_env.electromagnet_step import (
+    COIL_WORK_ROWS,
+    CoilRows,
     CoilState,
+    coil_advance,
+    coil_advance_rows,
     coil_current,
     coil_operator,
     coil_step,
@@ -347,6 +351,57 @@ def test_chopper_current_never_reverses_and_respects_the_limit():
         assert coil_current(op, s, G0) <= EM.current_max * (1 + 1e-12)
     assert coil_current(op, s, G0) == pytest.approx(EM.current_max, rel=1e-12)
     assert u == pytest.approx(EM.resistance * EM.current_max, rel=1e-9)
+
+
+# ------------------------------------------------------------------ a pod's coils at once
+@pytest.mark.parametrize("current_mode", [True, False])
+def test_a_pods_coils_advance_bit_for_bit_as_each_coil_alone(current_mode):
+    """The vectorised advance of 23 coils (a vector body and a remainder) equals 23 calls of
+    the single-coil form, to the last bit, in every regime of the step: the voltage limit,
+    the anti-windup hold, the chopper's zero-current and current-limit cut-offs, leakage.
+
+    Bit for bit, not to a tolerance: the vector body and the scalar remainder (which the
+    single-coil form runs) must be the same sequence of IEEE operations per coil, so that an
+    env's pods do not depend on where their bogies fall in the vector lanes.
+    """
+    em = dataclasses.replace(EM, leakage_inductance=0.02)
+    n, n_sub, steps = 23, 4, 60
+    op = coil_operator(em, 1e-3 / n_sub)
+    gains = current_loop_gains(em, 100.0)
+    rng = np.random.default_rng(5)
+    gap = G0 * (1.0 + 0.4 * rng.uniform(-1, 1, (steps, n)))
+    gap_next = gap * (1.0 + 0.05 * rng.uniform(-1, 1, (steps, n)))
+    # each coil holds its own command, with a small ripple: from below zero current to
+    # beyond the limit (current mode: windup both ways), or within and beyond +-V_max
+    level = rng.uniform(-0.5, 2.5, n) * I0 if current_mode else rng.uniform(-1.6, 1.6, n)
+    scale = 1.0 if current_mode else em.voltage_max
+    command = (level + 0.05 * I0 * rng.standard_normal((steps, n))) * scale
+    flux0 = flux_linkage(em, I0, gap[0])
+    integ0 = np.full(n, em.resistance * I0 / gains.ki)
+    rows = CoilRows(flux0.copy(), integ0.copy(), *(np.zeros(n) for _ in range(4)))
+    work = np.empty((COIL_WORK_ROWS, n))
+    records = np.zeros((steps, 4, n))
+    fluxes = np.zeros((steps, n))
+    for k in range(steps):
+        for a in rows[2:]:
+            a[:] = 0.0
+        coil_advance_rows(op, gains, rows, gap[k], gap_next[k], command[k], n_sub,
+                          current_mode, work)
+        records[k] = rows[2:]
+        fluxes[k] = rows.flux
+    one = np.zeros((steps, 4, n))
+    for i in range(n):
+        st = CoilState(flux0[i], integ0[i])
+        for k in range(steps):
+            st, *rec = coil_advance(op, gains, st, gap[k, i], gap_next[k, i], command[k, i],
+                                    n_sub, current_mode)
+            one[k, :, i] = rec
+        assert (st.flux, st.integral) == (rows.flux[i], rows.integral[i])
+    np.testing.assert_array_equal(records, one)
+    # the regimes were reached: the voltage limit, both cut-offs of the chopper
+    current = fluxes * gap_next / (em.inductance_coefficient + em.leakage_inductance * gap_next)
+    assert records[:, 3].max() == 1.0 and (fluxes == 0.0).any()
+    assert np.isclose(current, em.current_max, rtol=1e-12).any()
 
 
 # ------------------------------------------------------------------ bad input

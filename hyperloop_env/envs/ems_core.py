@@ -28,6 +28,7 @@ from ..timestep import specialize
 from ..validation import check, positive_float, positive_int
 from .core import OBS_CLIP, EnvConfig, HyperloopCore
 from .ems_step import (
+    EMS_WORK_ROWS,
     MODE_CURRENT,
     MODE_RESIDUAL,
     MODE_VOLTAGE,
@@ -153,8 +154,8 @@ class EMSCore(HyperloopCore):
         per_tonne = 1.0 / (cfg.dt * cfg.frame_skip * cfg.pod.total_mass / 1000.0)
         self.ems_operator = EMSOperator(self.operator, stage, em.resistance * self.i0, self.i0,
                                         per_tonne)
-        self.ems_state = EMSState(*(np.zeros((B, n)) for _ in EMSState._fields[:-1]),
-                                  np.zeros((B, 3)))
+        self.ems_state = EMSState(*(np.zeros((B, n)) for _ in EMSState._fields[:-2]),
+                                  np.zeros((B, 3)), np.zeros((EMS_WORK_ROWS, n)))
         self._kernels = self._specialize()
 
     def _specialize(self) -> tuple:

@@ -5,7 +5,9 @@ Per physics step and bogie (all inside one compiled call, as in :mod:`.env_step`
 1. **Gap prediction.** :math:`g^*` for :math:`t + \Delta t` from the bogie's Newmark state
    (acceleration held), the tube's deflection under the bogie extrapolated linearly and the
    guideway surface at the bogie's position at :math:`t + \Delta t`
-   (:func:`~hyperloop_env.timestep.predict_gap_errors`; clamped to at least :math:`g_k / 2`).
+   (:func:`~hyperloop_env.timestep.surface_ahead`, looked up once per step and passed on
+   to the Newmark step, :func:`~hyperloop_env.timestep.predict_gap_errors`; clamped to at
+   least :math:`g_k / 2`).
    Without leakage the force at fixed flux does not depend on the gap, so :math:`g^*`
    enters through the resistive term of the coil step, the current the PI loop measures and
    the inverse force law of the residual mode, and it is all that the energy balance leaves
@@ -17,10 +19,15 @@ Per physics step and bogie (all inside one compiled call, as in :mod:`.env_step`
    :math:`i_{ref} = i_0 + a (i_{max} - i_0)`; ``"residual"``: the force demand of the base
    PID plus the residual (:func:`.env_step.request_forces`), turned into a current by the
    closed-form inverse force law :math:`i_{ref} = g^* \sqrt{F/k}` at the predicted gap.
-3. **Coil.** :func:`~hyperloop_env.electromagnet_step.coil_advance` over the step in
-   ``n_sub`` trapezoidal substeps, the resistive term at the mean gap
-   :math:`(g_k + g^*)/2` (voltage mode) or with the inner PI current loop (current and
-   residual modes), chopper limits :math:`|u| \le V_{max}`, :math:`0 \le i \le i_{max}`.
+3. **Coil.** :func:`~hyperloop_env.electromagnet_step.coil_advance_rows`, all of a pod's
+   coils at once (vectorised over the bogies), over the step in ``n_sub`` trapezoidal
+   substeps, the resistive term at the mean gap :math:`(g_k + g^*)/2`, in voltage mode or
+   with the inner PI current loop (current and residual modes), chopper limits
+   :math:`|u| \le V_{max}`, :math:`0 \le i \le i_{max}`.
+
+The module is compiled with :data:`hyperloop_env.banded.VECTOR_NJIT_OPTIONS` (NumPy's
+error model), so that its loops over the bogies vectorise; results are bit for bit those
+of the Python error model.
 4. **Force and physics.** :math:`F = F(\lambda_{k+1}, g^*)` into the batched simulator's own
    staggered Newmark step (:func:`~hyperloop_env.timestep.batch_step_one`); then the cost
    terms and the end of the episode exactly as in ``Hyperloop-v0``
@@ -35,15 +42,18 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ..banded import VECTOR_NJIT_OPTIONS
 from ..electromagnet_step import (
+    COIL_WORK_ROWS,
     CoilOperator,
+    CoilRows,
     CoilState,
     CurrentLoopGains,
-    coil_advance,
+    coil_advance_rows,
     coil_current,
     coil_force,
 )
-from ..timestep import NJIT_OPTIONS, batch_step_one, predict_gap_errors
+from ..timestep import batch_step_one, predict_gap_errors, surface_ahead
 from .env_step import (
     EnvOperator,
     finish_env_step,
@@ -52,7 +62,8 @@ from .env_step import (
     substep_costs,
 )
 
-__all__ = ["MODE_CURRENT", "MODE_RESIDUAL", "MODE_VOLTAGE", "CoilStage", "EMSOperator", "EMSState",
+__all__ = ["EMS_WORK_ROWS", "MODE_CURRENT", "MODE_RESIDUAL", "MODE_VOLTAGE", "CoilStage",
+           "EMSOperator", "EMSState",
            "coil_obs", "ems_env_step"]
 
 #: command modes of :class:`EMSOperator`
@@ -106,7 +117,7 @@ class EMSOperator(NamedTuple):
 
 
 class EMSState(NamedTuple):
-    """Electrical state of B pods' magnets, updated in place; all arrays (B, n).
+    """Electrical state of B pods' magnets, updated in place; arrays (B, n) unless noted.
 
     Attributes
     ----------
@@ -121,6 +132,7 @@ class EMSState(NamedTuple):
     at_limit : share of the last env step's substeps at the voltage limit [-].
     summary : shape (B, 3): per pod over the last env step, the loss sum R i^2 and the power
         drawn sum u i [W per tonne of pod], and the mean of ``at_limit`` [-].
+    work : shape (EMS_WORK_ROWS, n): scratch of :func:`ems_env_step` (no allocation per call).
     """
 
     flux: np.ndarray
@@ -132,9 +144,15 @@ class EMSState(NamedTuple):
     loss: np.ndarray
     at_limit: np.ndarray
     summary: np.ndarray
+    work: np.ndarray
 
 
-@njit(inline="always", **NJIT_OPTIONS)
+#: rows of :attr:`EMSState.work`: the force demand, a zero action, the predicted gap
+#: errors, then :func:`_actuate`'s own
+EMS_WORK_ROWS = 6 + COIL_WORK_ROWS
+
+
+@njit(inline="always", **VECTOR_NJIT_OPTIONS)
 def _coil_command(stage, u0, i0, a, demand, gap_next):
     """Voltage [V] (voltage mode) or current reference [A] of one bogie (``u0``, ``i0`` its own)."""
     if a > 1.0:
@@ -156,30 +174,32 @@ def _coil_command(stage, u0, i0, a, demand, gap_next):
     return ref
 
 
-@njit(inline="always", **NJIT_OPTIONS)
-def _actuate(stage, levels, e_b, e_pred, ems, b, actions_b, demand, forces_out):
-    """Advance pod ``b``'s coils over one physics step; magnet forces into ``forces_out``."""
+@njit(inline="always", **VECTOR_NJIT_OPTIONS)
+def _actuate(stage, levels, e_b, e_pred, ems, b, actions_b, demand, work, forces_out):
+    """Advance pod ``b``'s coils over one physics step; magnet forces into ``forces_out``.
+
+    ``work`` (3 + COIL_WORK_ROWS, n) is scratch: the gaps, the predicted gaps and the
+    commands, then :func:`~hyperloop_env.electromagnet_step.coil_advance_rows`'s own.
+    """
     u0, i0 = levels
     g0 = stage.nominal_gap
     coil = stage.coil
-    current_mode = stage.mode != MODE_VOLTAGE
+    gaps, gaps_next, commands = work[0], work[1], work[2]
     for i in range(actions_b.shape[0]):
         g = max(g0 + e_b[i], 1e-6 * g0)
         g_next = max(g0 + e_pred[i], 0.5 * g)
-        cmd = _coil_command(stage, u0[i], i0[i], actions_b[i], demand[i], g_next)
-        st, u, en, loss, sat = coil_advance(coil, stage.gains,
-                                            CoilState(ems.flux[b, i], ems.integral[b, i]),
-                                            g, g_next, cmd, stage.n_sub, current_mode)
-        ems.flux[b, i] = st.flux
-        ems.integral[b, i] = st.integral
-        ems.voltage[b, i] += u
-        ems.energy[b, i] += en
-        ems.loss[b, i] += loss
-        ems.at_limit[b, i] += sat
-        forces_out[i] = coil_force(coil, st, g_next)
+        gaps[i] = g
+        gaps_next[i] = g_next
+        commands[i] = _coil_command(stage, u0[i], i0[i], actions_b[i], demand[i], g_next)
+    rows = CoilRows(ems.flux[b], ems.integral[b], ems.voltage[b], ems.energy[b], ems.loss[b],
+                    ems.at_limit[b])
+    coil_advance_rows(coil, stage.gains, rows, gaps, gaps_next, commands, stage.n_sub,
+                      stage.mode != MODE_VOLTAGE, work[3:])
+    for i in range(actions_b.shape[0]):
+        forces_out[i] = coil_force(coil, CoilState(rows.flux[i], 0.0), gaps_next[i])
 
 
-@njit(inline="always", **NJIT_OPTIONS)
+@njit(inline="always", **VECTOR_NJIT_OPTIONS)
 def _measure_current(stage, e_b, ems, b):
     """Coil currents lambda / L(g) of pod ``b`` at the gaps after the step [A]."""
     g0 = stage.nominal_gap
@@ -188,7 +208,7 @@ def _measure_current(stage, e_b, ems, b):
         ems.current[b, i] = coil_current(stage.coil, CoilState(ems.flux[b, i], 0.0), g)
 
 
-@njit(**NJIT_OPTIONS)
+@njit(**VECTOR_NJIT_OPTIONS)
 def ems_env_step(op, state, scratch, env, ems, actions, active):
     """Advance every active pod one env step through the magnets, in place.
 
@@ -205,9 +225,9 @@ def ems_env_step(op, state, scratch, env, ems, actions, active):
     dt = eop.physics.step.dt
     frame_skip = eop.frame_skip
     n = actions.shape[1]
-    demand = np.zeros(n)
-    zero = np.zeros(n)
-    e_pred = np.zeros(n)
+    demand, zero, e_pred = ems.work[0], ems.work[1], ems.work[2]
+    zero[:] = 0.0
+    work = ems.work[3:]
     for b in range(actions.shape[0]):
         if not active[b]:
             continue
@@ -230,9 +250,10 @@ def ems_env_step(op, state, scratch, env, ems, actions, active):
                 act = zero
             else:
                 act = actions[b]
-            predict_gap_errors(pod_physics, state, b, ems.tube_prev[b], e_pred)
-            _actuate(stage, levels, E[b], e_pred, ems, b, act, demand, forces_req)
-            batch_step_one(pod_physics, state, scratch, b, forces_req)
+            surface_ahead(pod_physics, state, b, scratch.surface)
+            predict_gap_errors(pod_physics, state, b, ems.tube_prev[b], scratch.surface, e_pred)
+            _actuate(stage, levels, E[b], e_pred, ems, b, act, demand, work, forces_req)
+            batch_step_one(pod_physics, state, scratch, b, forces_req, True)
             g, ac, ef = substep_costs(eop, pod_physics, state, env, b)
             c0 += g
             c1 += ac
@@ -253,7 +274,7 @@ def ems_env_step(op, state, scratch, env, ems, actions, active):
         ems.summary[b, 2] = share / n
 
 
-@njit(**NJIT_OPTIONS)
+@njit(**VECTOR_NJIT_OPTIONS)
 def coil_obs(current, i0, scale, clip, col0, out):
     """Coil-current channels ``(i - i0) / scale`` of every pod into ``out[:, col0:col0 + n]``.
 
