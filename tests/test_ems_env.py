@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -107,11 +109,17 @@ def test_residual_mode_base_pid_is_slew_limited():
     from hyperloop_env.params import TABLE_4_1
 
     cfg = HyperloopEMSEnv(action_mode="residual", n_spans=2).config
-    kp, ki, kd = cfg.base_gains.per_bogie(20)
+    kp, ki, kd = cfg.base_pid_gains.per_bogie(20)
     assert kd == pytest.approx(BASELINE_ELECTROMAGNET.force_slew_rate / DESIGN_BOGIE_ACC)
     assert kd < 0.5 * TABLE_4_1.per_bogie(20)[2]
     assert (kp, ki) == TABLE_4_1.per_bogie(20)[:2]
-    assert HyperloopEMSEnv(n_spans=2, voltage_max=1000.0).config.base_gains == TABLE_4_1
+    stiff = HyperloopEMSEnv(n_spans=2, voltage_max=1000.0).config
+    assert stiff.base_pid_gains == TABLE_4_1
+    # resolved from the config as it is: replacing the magnet re-derives the cap
+    em = dataclasses.replace(cfg.electromagnet, voltage_max=1000.0)
+    assert dataclasses.replace(cfg, electromagnet=em).base_pid_gains == TABLE_4_1
+    assert dataclasses.replace(stiff, electromagnet=BASELINE_ELECTROMAGNET).base_pid_gains \
+        == cfg.base_pid_gains
     steps, term, info = _zero_residual_episode(2075)
     assert not term and info["truncation_reason"] == "left_tube" and steps > 5000
     steps, term, info = _zero_residual_episode(2075, base_gains=TABLE_4_1)

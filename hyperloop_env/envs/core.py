@@ -260,6 +260,11 @@ class EnvConfig:
         return 0
 
     @property
+    def base_pid_gains(self) -> PIDGains:
+        """Gains of the residual mode's base PID: ``base_gains``."""
+        return self.base_gains
+
+    @property
     def gap_limits(self) -> tuple[float, float]:
         """Allowed gap-error range [m]: contact at gap 0, loss of lift at ``max_gap``."""
         top = self.max_gap if self.max_gap is not None else 2.0 * self.nominal_gap
@@ -367,7 +372,7 @@ class HyperloopCore:
         self.lag_steps = np.repeat(np.rint((off[0] - off) / (cfg.speed * cfg.dt)).astype(
             np.int64)[None], n_envs, axis=0)
         #: Base PID of residual mode (its integral preloaded at each reset).
-        self.base_pid = DiscretePID(cfg.base_gains, self.n, cfg.dt, batch=n_envs)
+        self.base_pid = DiscretePID(cfg.base_pid_gains, self.n, cfg.dt, batch=n_envs)
         lo, hi = cfg.gap_limits
         self.operator = EnvOperator(
             self.sim.operator, self.pods, self.f_static_b, self.df_b, self.residual,

@@ -60,10 +60,10 @@ class EMSConfig(EnvConfig):
 
     Those of ``Hyperloop-v0``, plus ``electromagnet`` (an :class:`ElectromagnetParams`) and
     flat overrides of its fields (:data:`MAGNET_FIELDS`), ``current_bandwidth_hz`` and
-    ``coil_substeps``. ``base_gains`` (the residual mode's base PID) defaults to ``None``,
-    resolved at construction to Table 4.1 with the derivative capped by this magnet's force
-    slew rate (:func:`~hyperloop_env.electromagnet.slew_limited_gains`, the ``cascade``
-    controller's outer loop); gains given are used as they are.
+    ``coil_substeps``. ``base_gains`` (the residual mode's base PID) defaults to ``None``:
+    Table 4.1 with the derivative capped by this magnet's force slew rate
+    (:func:`~hyperloop_env.electromagnet.slew_limited_gains`, the ``cascade`` controller's
+    outer loop; :attr:`base_pid_gains` resolves it); gains given are used as they are.
     """
 
     base_gains: PIDGains | None = None
@@ -97,10 +97,16 @@ class EMSConfig(EnvConfig):
               "power per tonne are fixed per env from the nominal pod, not redrawn per pod)")
         positive_float("current_bandwidth_hz", self.current_bandwidth_hz, "Hz")
         positive_int("coil_substeps", self.coil_substeps)
-        em = self.magnet_params  # validates the nominal point of the heaviest bogie
-        if self.base_gains is None:
-            object.__setattr__(self, "base_gains",
-                               slew_limited_gains(TABLE_4_1, em, self.pod.n_bogies))
+        self.magnet_params  # noqa: B018 (validates the nominal point of the heaviest bogie)
+
+    @property
+    def base_pid_gains(self) -> PIDGains:
+        """``base_gains``, or for ``None`` Table 4.1 with the derivative capped by this
+        magnet's force slew rate (resolved from the config as it is, so a
+        ``dataclasses.replace`` that changes the magnet changes the gains too)."""
+        if self.base_gains is not None:
+            return self.base_gains
+        return slew_limited_gains(TABLE_4_1, self.magnet_params, self.pod.n_bogies)
 
     @property
     def magnet_params(self) -> ElectromagnetParams:
