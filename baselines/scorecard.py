@@ -516,6 +516,10 @@ def plot_scorecard(path: Path, summary: dict) -> Path:
     from matplotlib.patches import Patch
 
     names = list(summary)
+    # a policy given by its file path is named by it: the axis shows its last 24 characters
+    labels = [n if len(n) <= 24 else "\u2026" + n[-23:] for n in names]
+    if len(set(labels)) < len(labels):  # a categorical axis would merge equal labels
+        labels = names
     panels = [("cost", "episode cost (irregular)"), ("airgap_rms_mm", "airgap RMS [mm]"),
               ("body_acc_wk_rms", "body acc. Wk RMS [m/s$^2$]"),
               ("force_rms_over_static_n", "force RMS over static [N]")]
@@ -525,13 +529,13 @@ def plot_scorecard(path: Path, summary: dict) -> Path:
         errs = [summary[n].get(f"{key}_ci95", 0.0) for n in names]
         errs = [0.0 if not np.isfinite(e) else e for e in errs]
         ref = [bool(summary[n].get("non_causal_reference")) for n in names]
-        bars = ax.bar(names, vals, yerr=errs, capsize=4, alpha=0.8,
+        bars = ax.bar(labels, vals, yerr=errs, capsize=4, alpha=0.8,
                       color=["0.75" if r else "tab:blue" for r in ref])
         for bar, r in zip(bars, ref, strict=True):
             if r:
                 bar.set_hatch("//")
         sm = [summary[n].get(f"smooth_{key}", np.nan) for n in names]
-        ax.plot(names, sm, "kD", label="smooth guideway")
+        ax.plot(labels, sm, "kD", label="smooth guideway")
         ax.set_title(title, fontsize=10)
         ax.tick_params(axis="x", rotation=30)
         ax.grid(alpha=0.3, axis="y")
