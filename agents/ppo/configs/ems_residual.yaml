@@ -1,5 +1,5 @@
 # PPO residual policy on HyperloopEMS-v0: the action corrects the force demand of the in-kernel
-# cascade (retuned PID with its derivative capped by the coil's force slew, EMSConfig.base_gains ->
+# cascade (retuned PID with its derivative capped by the coil's force slew, EMSConfig.base_pid_gains ->
 # closed-form inverse force law -> 100 Hz PI current loop on the coil
 # voltage); irregular German-low guideways.
 # Train:  hyperloop train --config agents/ppo/configs/ems_residual.yaml --run-dir runs/ppo_ems
