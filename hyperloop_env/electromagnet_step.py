@@ -364,21 +364,9 @@ def current_loop_step(op, gains, state, gap, gap_next, current_ref):
 def coil_advance(op, gains, state, gap, gap_next, command, n_sub, current_mode):
     r"""Advance one coil over one mechanical step in ``n_sub`` electrical steps of ``op.dt``.
 
-    :func:`coil_advance_rows` for a single coil (same arithmetic, bit for bit).
-
-    Parameters
-    ----------
-    op : CoilOperator
-    gains : CurrentLoopGains
-        Inner PI loop (unused in voltage mode).
-    state : CoilState
-        At the start of the step.
-    gap, gap_next : float
-        Gap [m] at the start and at the end of the step.
-    command : float
-        Coil voltage [V] (``current_mode`` False) or current reference [A] (True).
-    n_sub : int
-    current_mode : bool
+    :func:`coil_advance_rows` for a single coil (same arithmetic, bit for bit): the same
+    arguments with floats for its arrays, ``state`` (a :class:`CoilState` at the start of
+    the step) for ``rows`` and no ``work``.
 
     Returns
     -------
