@@ -58,6 +58,7 @@ from .env_step import (
     EnvOperator,
     finish_env_step,
     pod_operator,
+    put_channel,
     request_forces,
     substep_costs,
 )
@@ -282,11 +283,4 @@ def coil_obs(current, i0, scale, clip, col0, out):
     """
     for b in range(out.shape[0]):
         for i in range(i0.shape[1]):
-            v = (current[b, i] - i0[b, i]) / scale
-            if not np.isfinite(v):
-                v = 0.0
-            elif v > clip:
-                v = clip
-            elif v < -clip:
-                v = -clip
-            out[b, col0 + i] = v
+            put_channel(out, b, col0 + i, (current[b, i] - i0[b, i]) / scale, clip)

@@ -21,7 +21,7 @@ from ..timestep import NJIT_OPTIONS, batch_step_one, interp_uniform, pid_update,
 
 __all__ = ["TERM_CONTACT", "TERM_LIFT", "TERM_NONE", "TERM_NONFINITE", "EnvOperator", "EnvState",
            "ObsOperator", "PodBatch", "env_step", "finish_env_step", "front_surface",
-           "pod_operator", "request_forces", "sensor_obs", "substep_costs"]
+           "pod_operator", "put_channel", "request_forces", "sensor_obs", "substep_costs"]
 
 #: termination codes written by :func:`env_step`
 TERM_NONE, TERM_CONTACT, TERM_LIFT, TERM_NONFINITE = 0, 1, 2, 3
@@ -373,12 +373,12 @@ def sensor_obs(op: ObsOperator, state: BatchState, env: EnvState, out: np.ndarra
     H = lead_surface.shape[1]
     for b in range(B):
         for i in range(n):
-            _put(out, b, i, E[b, i] / scales[0], clip)
-            _put(out, b, n + i, (E[b, i] - e_prev[b, i]) / op.dt_obs / scales[1], clip)
-            _put(out, b, 2 * n + i, ZDD[b, i] / scales[2], clip)
+            put_channel(out, b, i, E[b, i] / scales[0], clip)
+            put_channel(out, b, n + i, (E[b, i] - e_prev[b, i]) / op.dt_obs / scales[1], clip)
+            put_channel(out, b, 2 * n + i, ZDD[b, i] / scales[2], clip)
             e_prev[b, i] = E[b, i]
-        _put(out, b, 3 * n, ZDD[b, n] / scales[3], clip)
-        _put(out, b, 3 * n + 1, ZD[b, n + 1] / scales[4], clip)
+        put_channel(out, b, 3 * n, ZDD[b, n] / scales[3], clip)
+        put_channel(out, b, 3 * n + 1, ZD[b, n + 1] / scales[4], clip)
         if op.preview == 2:
             newest = state.steps[b]
             if newest > H - 1:
@@ -390,10 +390,10 @@ def sensor_obs(op: ObsOperator, state: BatchState, env: EnvState, out: np.ndarra
                 now = _record_at(lead_surface, b, m0, newest)
                 j0 = base + i * (P + 1)
                 past = _record_at(lead_surface, b, m0 - op.stride, newest)
-                _put(out, b, j0, (past - now) / scales[0], clip)
+                put_channel(out, b, j0, (past - now) / scales[0], clip)
                 for j in range(1, P + 1):
                     ahead = _record_at(lead_surface, b, m0 + j * op.stride, newest)
-                    _put(out, b, j0 + j, (ahead - now) / scales[0], clip)
+                    put_channel(out, b, j0 + j, (ahead - now) / scales[0], clip)
         elif op.preview == 1:
             k = state.steps[b]
             for i in range(n):
@@ -410,11 +410,12 @@ def sensor_obs(op: ObsOperator, state: BatchState, env: EnvState, out: np.ndarra
                 if now > H - 1:
                     now = H - 1
                 v = 0.0 if i == 0 else (lead_surface[b, later] - lead_surface[b, now]) / scales[0]
-                _put(out, b, 3 * n + 2 + i, v, clip)
+                put_channel(out, b, 3 * n + 2 + i, v, clip)
 
 
 @njit(**NJIT_OPTIONS)
-def _put(out: np.ndarray, b: int, j: int, v: float, clip: float) -> None:
+def put_channel(out: np.ndarray, b: int, j: int, v: float, clip: float) -> None:
+    """``out[b, j] = v`` clipped to +-``clip``, 0 for a non-finite ``v`` (every obs channel)."""
     if not np.isfinite(v):
         v = 0.0
     elif v > clip:
