@@ -452,8 +452,8 @@ def coil_advance_rows(op, gains, rows, gap, gap_next, command, n_sub, current_mo
     for j in range(n_sub):
         frac = (j + 1) / n_sub
         for i in range(n):
-            g0 = gap[i]
-            inv_l = _inverse_inductance(c, leak, g0 + (gap_next[i] - g0) * frac)
+            g_start = gap[i]
+            inv_l = _inverse_inductance(c, leak, g_start + (gap_next[i] - g_start) * frac)
             # current mode: PI with conditional integration (anti-windup); both modes are
             # computed and one selected, so that the loop has no branch
             cmd = command[i]

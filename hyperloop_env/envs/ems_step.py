@@ -24,15 +24,15 @@ Per physics step and bogie (all inside one compiled call, as in :mod:`.env_step`
    substeps, the resistive term at the mean gap :math:`(g_k + g^*)/2`, in voltage mode or
    with the inner PI current loop (current and residual modes), chopper limits
    :math:`|u| \le V_{max}`, :math:`0 \le i \le i_{max}`.
-
-The module is compiled with :data:`hyperloop_env.banded.VECTOR_NJIT_OPTIONS` (NumPy's
-error model), so that its loops over the bogies vectorise; results are bit for bit those
-of the Python error model.
 4. **Force and physics.** :math:`F = F(\lambda_{k+1}, g^*)` into the batched simulator's own
    staggered Newmark step (:func:`~hyperloop_env.timestep.batch_step_one`); then the cost
    terms and the end of the episode exactly as in ``Hyperloop-v0``
    (:func:`.env_step.substep_costs`, :func:`.env_step.finish_env_step`), and the coil current
    :math:`\lambda_{k+1} / L(g_{k+1})` at the gap the mechanics reached.
+
+The module is compiled with :data:`hyperloop_env.banded.VECTOR_NJIT_OPTIONS` (NumPy's
+error model), so that its loops over the bogies vectorise; results are bit for bit those
+of the Python error model.
 """
 
 from __future__ import annotations
@@ -64,8 +64,7 @@ from .env_step import (
 )
 
 __all__ = ["EMS_WORK_ROWS", "MODE_CURRENT", "MODE_RESIDUAL", "MODE_VOLTAGE", "CoilStage",
-           "EMSOperator", "EMSState",
-           "coil_obs", "ems_env_step"]
+           "EMSOperator", "EMSState", "coil_obs", "ems_env_step"]
 
 #: command modes of :class:`EMSOperator`
 MODE_VOLTAGE, MODE_CURRENT, MODE_RESIDUAL = 0, 1, 2
